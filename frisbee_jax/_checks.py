@@ -1,0 +1,92 @@
+"""Input validation: Python-side errors for concrete values, a per-throw mask
+for traced ones.
+
+:func:`check_inputs` raises a ``ValueError`` naming the offending value for
+anything that cannot describe a flight.  Under ``jit``/``vmap`` the values are
+not known in Python, so :func:`invalid_input_mask` computes the same conditions
+as a boolean, which ``simulate`` turns into the status ``invalid_input``.
+"""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .aerodynamics import COEFFICIENT_NAMES
+from .dynamics import EULER_MARGIN
+from .state import STATE_NAMES
+
+_DISC_FIELDS = ("mass", "I_axial", "I_diametral", "diameter", "area")
+
+
+def _concrete(x):
+    """``x`` as a NumPy value, or None when it is traced."""
+    if isinstance(x, jax.core.Tracer):
+        return None
+    return np.asarray(x)
+
+
+def check_inputs(y0, coefficients, disc, environment, t_end, ground: bool) -> None:
+    """Raises ``ValueError`` for concrete inputs that cannot describe a flight."""
+    y = _concrete(y0)
+    if y is not None:
+        for name, value in zip(STATE_NAMES, y):
+            if not np.isfinite(value):
+                raise ValueError(f"initial state {name} = {value} is not finite")
+        theta = float(y[7])
+        if abs(math.cos(theta)) <= EULER_MARGIN:
+            raise ValueError(
+                f"initial theta = {theta:.6g} rad is within the Euler-set margin of ±pi/2 "
+                f"(|cos theta| <= {EULER_MARGIN}), where the 1-2-3 angles are singular"
+            )
+        if ground and y[2] <= 0:
+            raise ValueError(
+                f"initial z = {y[2]:.6g} m is at or below the ground; "
+                "release above z = 0 or switch the ground off"
+            )
+    for name in COEFFICIENT_NAMES:
+        c = _concrete(getattr(coefficients, name))
+        if c is not None and not np.all(np.isfinite(c)):
+            raise ValueError(f"coefficient {name} = {c} is not finite")
+    for name in _DISC_FIELDS:
+        value = _concrete(getattr(disc, name))
+        if value is not None and not (np.all(np.isfinite(value)) and np.all(value > 0)):
+            raise ValueError(f"disc {name} = {value} must be positive and finite")
+    I_a, I_d = _concrete(disc.I_axial), _concrete(disc.I_diametral)
+    if I_a is not None and I_d is not None and np.any(I_a > 2 * I_d):
+        raise ValueError(
+            f"disc I_axial = {I_a} exceeds 2 * I_diametral = {2 * I_d}: "
+            "no rigid body has such inertia (I_a <= 2 I_d)"
+        )
+    rho = _concrete(environment.air_density)
+    if rho is not None and not (np.all(np.isfinite(rho)) and np.all(rho > 0)):
+        raise ValueError(f"air_density = {rho} kg/m^3 must be positive and finite")
+    g = _concrete(environment.gravity)
+    if g is not None and not (np.all(np.isfinite(g)) and np.all(g >= 0)):
+        raise ValueError(f"gravity = {g} m/s^2 must be non-negative and finite")
+    if g is not None and coefficients.spin_scale == "sqrt(d/g)" and np.any(g == 0):
+        raise ValueError("spin_scale 'sqrt(d/g)' needs gravity > 0, got gravity = 0")
+    t = _concrete(t_end)
+    if t is not None and not (np.isfinite(t) and t > 0):
+        raise ValueError(f"t_end = {t} s must be positive and finite")
+
+
+def invalid_input_mask(y0, coefficients, disc, environment, t_end, ground: bool):
+    """The conditions of :func:`check_inputs` as one traced boolean."""
+    finite = lambda x: jnp.all(jnp.isfinite(x))  # noqa: E731
+    bad = ~finite(y0) | (jnp.cos(y0[7]) ** 2 <= EULER_MARGIN**2)
+    if ground:
+        bad |= y0[2] <= 0
+    for name in COEFFICIENT_NAMES:
+        bad |= ~finite(getattr(coefficients, name))
+    for name in _DISC_FIELDS:
+        x = getattr(disc, name)
+        bad |= ~finite(x) | (x <= 0)
+    bad |= disc.I_axial > 2 * disc.I_diametral
+    rho, g = environment.air_density, environment.gravity
+    bad |= ~finite(rho) | (rho <= 0) | ~finite(g) | (g < 0)
+    if coefficients.spin_scale == "sqrt(d/g)":
+        bad |= g == 0
+    bad |= ~finite(t_end) | (t_end <= 0)
+    return bad

@@ -1,0 +1,62 @@
+"""The 12-component state of a disc in flight.
+
+The state vector ``y`` is ordered as the paper's Table 3::
+
+    y = (x, y, z, u, v, w, φ, θ, γ, φ', θ', γ')
+
+* x, y, z — centre of mass in the inertial frame N (z up) [m];
+* u, v, w — centre-of-mass velocity, components in the non-spinning frame B [m/s];
+* φ, θ, γ — the 1-2-3 Euler angles [rad];
+* φ', θ', γ' — their time derivatives [rad/s].
+"""
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, ArrayLike, Float
+
+__all__ = ["State", "STATE_NAMES"]
+
+STATE_NAMES: tuple[str, ...] = (
+    "x", "y", "z", "u", "v", "w", "phi", "theta", "gamma", "phi_dot", "theta_dot", "gamma_dot",
+)  # fmt: skip
+"""Names of the 12 state components, in the order of the state vector."""
+
+
+class State(eqx.Module):
+    """A named 12-state: see the module docstring for frames and units.
+
+    Attributes:
+        x, y, z: position of the centre of mass in N [m].
+        u, v, w: velocity of the centre of mass in B [m/s].
+        phi, theta, gamma: 1-2-3 Euler angles [rad].
+        phi_dot, theta_dot, gamma_dot: Euler angle rates [rad/s].
+    """
+
+    x: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    y: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    z: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    u: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    v: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    w: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    phi: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    theta: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    gamma: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    phi_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    theta_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    gamma_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+
+    @classmethod
+    def from_array(cls, y: Float[ArrayLike, "12"]) -> "State":
+        """Builds a State from a state vector ordered as :data:`STATE_NAMES`."""
+        y = jnp.asarray(y)
+        if y.shape[-1:] != (12,):
+            raise ValueError(f"a state vector has 12 components, got shape {y.shape}")
+        return cls(*(y[..., i] for i in range(12)))
+
+    def to_array(self) -> Float[Array, "12"]:
+        """The state vector, ordered as :data:`STATE_NAMES`."""
+        return jnp.stack([getattr(self, n) for n in STATE_NAMES], axis=-1)
+
+    def as_dict(self) -> dict[str, float]:
+        """The state as ``{name: float}`` (unbatched, concrete values only)."""
+        return {n: float(getattr(self, n)) for n in STATE_NAMES}
