@@ -31,7 +31,7 @@ def check_inputs(y0, coefficients, disc, environment, t_end, ground: bool) -> No
     """Raises ``ValueError`` for concrete inputs that cannot describe a flight."""
     y = _concrete(y0)
     if y is not None:
-        for name, value in zip(STATE_NAMES, y):
+        for name, value in zip(STATE_NAMES, y, strict=True):
             if not np.isfinite(value):
                 raise ValueError(f"initial state {name} = {value} is not finite")
         theta = float(y[7])

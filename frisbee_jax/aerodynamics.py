@@ -30,7 +30,13 @@ from jaxtyping import Array, Float
 
 from .parameters import Disc, Environment
 
-__all__ = ["Coefficients", "SPIN_SCALES", "AeroQuantities", "aero_quantities", "aero_forces_moments"]
+__all__ = [
+    "Coefficients",
+    "SPIN_SCALES",
+    "AeroQuantities",
+    "aero_quantities",
+    "aero_forces_moments",
+]
 
 SPIN_SCALES: tuple[str, ...] = ("none", "sqrt(d/g)")
 """Allowed values of :attr:`Coefficients.spin_scale`."""

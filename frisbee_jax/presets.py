@@ -74,9 +74,8 @@ class PaperFlight:
     def coefficients(self, which: str) -> Coefficients:
         """The coefficient preset ``which`` (one of :data:`COEFFICIENT_SETS`)."""
         if which not in COEFFICIENT_SETS:
-            raise ValueError(
-                f"unknown coefficient preset {which!r}; expected one of {', '.join(COEFFICIENT_SETS)}"
-            )
+            expected = ", ".join(COEFFICIENT_SETS)
+            raise ValueError(f"unknown coefficient preset {which!r}; expected one of {expected}")
         return getattr(self, which)
 
 

@@ -47,7 +47,6 @@ STATUS_NAMES: tuple[str, ...] = (
 REACHED_T_END, LANDED, EULER_SINGULARITY, MAX_STEPS, DT_MIN, SOLVER_FAILED, INVALID_INPUT = range(7)
 
 
-
 def status_name(code) -> str:
     """The name of a status code (a Python int or a concrete scalar array)."""
     return STATUS_NAMES[int(code)]
@@ -153,7 +152,9 @@ def _solve(y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, m
         throw=False,
     )
     final_ts, final_ys = sol.ts[-1], sol.ys[-1]
-    grid_ts, grid_ys = (sol.ts[0], sol.ys[0]) if ts.shape[0] > 0 else (ts, jnp.zeros((0, 12), ts.dtype))
+    grid_ts, grid_ys = (
+        (sol.ts[0], sol.ys[0]) if ts.shape[0] > 0 else (ts, jnp.zeros((0, 12), ts.dtype))
+    )
     res = sol.result
     by_event = res == diffrax.RESULTS.event_occurred
     landed = by_event & sol.event_mask[0] if ground else jnp.asarray(False)
@@ -262,4 +263,3 @@ def simulate(
         y0, coefficients, disc, environment, t_end, ts,
         bool(ground), float(rtol), float(atol), int(max_steps), float(root_tol),
     )  # fmt: skip
-

@@ -12,7 +12,7 @@ def assert_tree_allclose(a, b, rtol=None, atol=None):
     la, ta = jax.tree.flatten(a)
     lb, tb = jax.tree.flatten(b)
     assert ta == tb, f"tree structures differ: {ta} vs {tb}"
-    for x, y in zip(la, lb):
+    for x, y in zip(la, lb, strict=True):
         x, y = np.asarray(x), np.asarray(y)
         tol = TOLERANCES.get(x.dtype, 0.0) if np.issubdtype(x.dtype, np.floating) else 0.0
         np.testing.assert_allclose(
