@@ -14,15 +14,19 @@ from .dynamics import EULER_MARGIN as EULER_MARGIN
 from .dynamics import vector_field as vector_field
 from .parameters import Disc as Disc
 from .parameters import Environment as Environment
+from .plot import plot_flight as plot_flight
+from .plot import plot_path as plot_path
+from .plot import plot_states as plot_states
+from .plot import save_figure as save_figure
 from .presets import COEFFICIENT_SETS as COEFFICIENT_SETS
 from .presets import FLIGHTS as FLIGHTS
 from .presets import PaperFlight as PaperFlight
 from .presets import paper_flight as paper_flight
-from .simulate import STATUS_NAMES as STATUS_NAMES
-from .simulate import Trajectory as Trajectory
-from .simulate import output_times as output_times
-from .simulate import simulate as simulate
-from .simulate import status_name as status_name
+from .simulation import STATUS_NAMES as STATUS_NAMES
+from .simulation import Trajectory as Trajectory
+from .simulation import output_times as output_times
+from .simulation import simulate as simulate
+from .simulation import status_name as status_name
 from .state import STATE_NAMES as STATE_NAMES
 from .state import State as State
 
@@ -45,6 +49,10 @@ __all__ = [
     "aero_forces_moments",
     "output_times",
     "paper_flight",
+    "plot_flight",
+    "plot_path",
+    "plot_states",
+    "save_figure",
     "simulate",
     "status_name",
     "vector_field",

@@ -113,8 +113,16 @@ def _ground(t, y, args, **kwargs):
     return y[2]
 
 
-def _euler_margin(t, y, args, **kwargs):
-    return jnp.cos(y[7]) ** 2 - EULER_MARGIN**2
+def _euler_margin(side):
+    """Event function, positive while |cos θ| > EULER_MARGIN on the side of ±π/2
+    where the flight started (``side`` = sign of cos θ0).  It uses the signed
+    cos θ, so a step that jumps across cos θ = 0 still changes its sign; a test
+    on |cos θ| alone could be stepped over."""
+
+    def cond(t, y, args, **kwargs):
+        return side * jnp.cos(y[7]) - EULER_MARGIN
+
+    return cond
 
 
 @eqx.filter_jit
@@ -129,7 +137,8 @@ def _solve(y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, m
     environment = jax.tree.map(lambda x: safe(x, 1.0), environment)
     t_end = safe(t_end, 1.0)
 
-    conds = (_ground, _euler_margin) if ground else (_euler_margin,)
+    side = jnp.where(jnp.cos(y0[7]) >= 0, 1.0, -1.0).astype(y0.dtype)
+    conds = (_ground, _euler_margin(side)) if ground else (_euler_margin(side),)
     event = diffrax.Event(conds, root_finder=optx.Newton(rtol=root_tol, atol=root_tol))
     # Separate sub-saves: with one SaveAt(ts=..., t1=True), an event puts the
     # final value right after the last saved grid time, not at the end.

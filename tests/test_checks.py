@@ -1,0 +1,117 @@
+"""Bad input gets a clear error naming the value; edge cases stay finite."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+
+BFFL8 = fj.paper_flight("bffl8")
+Y0 = BFFL8.state0.to_array()
+C = BFFL8.reconstructed
+
+
+@pytest.mark.parametrize(
+    "index, value, message",
+    [
+        (5, math.nan, "initial state w = nan is not finite"),
+        (0, math.inf, "initial state x = inf is not finite"),
+        (7, math.pi / 2 - 1e-4, "initial theta = 1.5707 rad is within the Euler-set margin"),
+        (7, -math.pi / 2, "initial theta = -1.5708 rad is within the Euler-set margin"),
+        (2, 0.0, "initial z = 0 m is at or below the ground"),
+        (2, -0.3, "initial z = -0.3 m is at or below the ground"),
+    ],
+)
+def test_bad_state(index, value, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(")):
+        fj.simulate(Y0.at[index].set(value), C)
+
+
+def test_release_below_ground_is_fine_without_ground():
+    # The paper's flights run through z = 0; with the ground off z < 0 is allowed.
+    traj = fj.simulate(Y0.at[2].set(-0.3), C, t_end=0.1, dt=None, ground=False)
+    assert traj.status_name == "reached_t_end"
+
+
+@pytest.mark.parametrize(
+    "field, value", [("mass", 0.0), ("I_axial", -1e-3), ("I_diametral", 0.0),
+                     ("diameter", -0.2), ("area", math.nan)]
+)  # fmt: skip
+def test_bad_disc(field, value):
+    disc = fj.Disc(**{field: value})
+    with pytest.raises(ValueError, match=f"disc {field} = {value} must be positive and finite"):
+        fj.simulate(Y0, C, disc)
+
+
+def test_impossible_inertia():
+    with pytest.raises(ValueError, match="I_axial = 0.01 exceeds 2 \\* I_diametral"):
+        fj.simulate(Y0, C, fj.Disc(I_axial=0.01))
+
+
+@pytest.mark.parametrize("rho", [0.0, -1.2, math.inf])
+def test_bad_density(rho):
+    with pytest.raises(ValueError, match=f"air_density = {rho} kg/m\\^3 must be positive"):
+        fj.simulate(Y0, C, environment=fj.Environment(air_density=rho))
+
+
+def test_bad_gravity_and_coefficients_and_time():
+    with pytest.raises(ValueError, match="gravity = -9.8 m/s\\^2 must be non-negative"):
+        fj.simulate(Y0, C, environment=fj.Environment(gravity=-9.8))
+    with pytest.raises(ValueError, match="spin_scale 'sqrt\\(d/g\\)' needs gravity > 0"):
+        fj.simulate(Y0, C, environment=fj.Environment(gravity=0.0))
+    bad = fj.Coefficients(*([0.1] * 7), math.nan)
+    with pytest.raises(ValueError, match="coefficient C_Nr = nan is not finite"):
+        fj.simulate(Y0, bad)
+    with pytest.raises(ValueError, match="t_end = -1.0 s must be positive"):
+        fj.simulate(Y0, C, t_end=-1.0, dt=None)
+    with pytest.raises(ValueError, match="dt must be a positive number of seconds, got 0"):
+        fj.simulate(Y0, C, dt=0)
+    with pytest.raises(ValueError, match="state0 must be a State or have shape \\(12,\\)"):
+        fj.simulate(Y0[:11], C)
+    with pytest.raises(TypeError, match="coefficients must be a Coefficients"):
+        fj.simulate(Y0, {"C_lo": 0.1})
+
+
+def test_traced_bad_input_is_a_status_not_a_nan():
+    trajs = jax.vmap(lambda y: fj.simulate(y, C, dt=None))(
+        jnp.stack([Y0, Y0.at[5].set(jnp.nan), Y0.at[7].set(jnp.pi / 2)])
+    )
+    assert [fj.status_name(s) for s in trajs.status] == ["landed", "invalid_input", "invalid_input"]
+    assert np.all(np.isfinite(np.asarray(trajs.y_final)))
+
+
+@pytest.mark.parametrize(
+    "name, y0",
+    [
+        # Released at rest: V = 0 at t = 0, then a vertical fall with s = 0 throughout.
+        ("at rest", jnp.zeros(12).at[2].set(1.0)),
+        # Falling flat, straight down, spinning: s = 0, alpha = +90 degrees.
+        ("flat fall", jnp.zeros(12).at[2].set(1.0).at[5].set(-3.0).at[11].set(-30.0)),
+        # Edge-on: alpha = 0 with w = 0 and no spin.
+        ("no spin", Y0.at[5].set(0.0).at[11].set(0.0).at[9].set(0.0)),
+        # Rising vertically: alpha = -90 degrees.
+        ("alpha -90", jnp.zeros(12).at[2].set(1.0).at[5].set(5.0)),
+    ],
+)
+def test_edge_cases_have_finite_states_and_gradients(name, y0):
+    weights = jnp.linspace(0.5, 1.5, 12)  # every component of the final state counts
+
+    def final(y0, c):
+        return jnp.dot(weights, fj.simulate(y0, c, t_end=0.3, dt=None, ground=False).y_final)
+
+    traj = fj.simulate(y0, C, t_end=0.3, dt=None, ground=False)
+    assert traj.status_name == "reached_t_end", name
+    assert np.all(np.isfinite(np.asarray(traj.y_final))), name
+    g_state, g_coef = jax.grad(final, argnums=(0, 1))(y0, C)
+    assert np.all(np.isfinite(np.asarray(g_state))), name
+    assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(g_coef)), name
+
+
+def test_flat_fall_stays_on_the_axis():
+    # Air along the axis of a symmetric disc gives no in-plane force: it falls straight.
+    y0 = jnp.zeros(12).at[2].set(1.0).at[5].set(-3.0).at[11].set(-30.0)
+    y1 = fj.simulate(y0, C, t_end=0.3, dt=None, ground=False).y_final
+    np.testing.assert_allclose(np.asarray(y1)[[0, 1, 3, 4]], 0.0, atol=1e-12)

@@ -1,0 +1,157 @@
+"""Tests of `simulate`: the ground event, batching, caching and statuses."""
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+import frisbee_jax.simulation as simulation
+from tests.helpers import assert_tree_allclose
+
+BFFL8 = fj.paper_flight("bffl8")
+
+
+def _landing_by_bisection(y0, coefficients, rtol, atol):
+    """Landing time by bisection on the dense output of a solve without events."""
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(fj.vector_field),
+        diffrax.Tsit5(),
+        t0=0.0,
+        t1=10.0,
+        dt0=None,
+        y0=y0,
+        args=(coefficients, fj.Disc(), fj.Environment()),
+        saveat=diffrax.SaveAt(dense=True),
+        stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
+    )
+    z_at = jax.jit(lambda t: sol.evaluate(t)[2])
+    lo, hi = 0.0, 10.0
+    assert z_at(hi) < 0 < z_at(lo)
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if z_at(mid) > 0:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-14:
+            break
+    return lo, np.asarray(sol.evaluate(lo))
+
+
+@pytest.mark.parametrize("which", ["table1", "reconstructed"])
+def test_landing_matches_dense_output_bisection(which):
+    coefficients = BFFL8.coefficients(which)
+    y0 = BFFL8.state0.to_array()
+    traj = fj.simulate(y0, coefficients, rtol=1e-8, atol=1e-8)
+    assert traj.status_name == "landed" and bool(traj.landed)
+    t_bis, y_bis = _landing_by_bisection(y0, coefficients, 1e-8, 1e-8)
+    # Both use the same solver steps, so the same interpolating polynomial in the
+    # landing step: they can differ only by the root-finder and bisection
+    # tolerances (1e-12 s and 1e-14 s), far inside the required 1e-9.
+    assert abs(float(traj.t_final) - t_bis) < 1e-9
+    np.testing.assert_allclose(np.asarray(traj.y_final)[:2], y_bis[:2], atol=1e-9)
+    assert abs(float(traj.y_final[2])) < 1e-9
+
+
+def test_trajectory_grid_and_rows():
+    traj = fj.simulate(BFFL8.state0, BFFL8.reconstructed, dt=0.01)
+    t_land = float(traj.t_final)
+    ts = np.asarray(traj.ts)
+    # The grid is every multiple of dt up to t_end = 10 s; past landing it is inf.
+    assert ts.shape == (1001,)
+    n_valid = int(np.floor(t_land / 0.01)) + 1
+    np.testing.assert_allclose(ts[:n_valid], 0.01 * np.arange(n_valid), atol=1e-15)
+    assert np.all(np.isinf(ts[n_valid:]))
+    rows = traj.rows()
+    assert rows.shape == (n_valid + 1, 13)
+    assert rows[-1, 0] == t_land and abs(rows[-1, 3]) < 1e-9
+    np.testing.assert_array_equal(rows[0, 1:], BFFL8.state0.to_array())
+
+
+def test_reached_t_end_without_ground():
+    traj = fj.simulate(BFFL8.state0, BFFL8.reconstructed, t_end=1.0, ground=False)
+    assert traj.status_name == "reached_t_end" and not bool(traj.landed)
+    assert float(traj.t_final) == 1.0
+    # The last grid point is t_end itself: interpolated there, equal up to round-off.
+    np.testing.assert_allclose(np.asarray(traj.ys[-1]), np.asarray(traj.y_final), atol=1e-12)
+    assert traj.rows().shape == (101, 13)
+
+
+def test_final_state_only():
+    full = fj.simulate(BFFL8.state0, BFFL8.reconstructed)
+    final = fj.simulate(BFFL8.state0, BFFL8.reconstructed, dt=None)
+    assert final.ts.shape == (0,) and final.ys.shape == (0, 12)
+    # Same steps, same root find: identical to round-off.
+    np.testing.assert_allclose(np.asarray(final.y_final), np.asarray(full.y_final), atol=1e-12)
+
+
+def _releases(n, seed=0):
+    rng = np.random.default_rng(seed)
+    y0 = np.tile(BFFL8.state0.to_array(), (n, 1))
+    y0[:, 3] += rng.uniform(-2, 2, n)  # u
+    y0[:, 5] += rng.uniform(-0.5, 0.5, n)  # w
+    y0[:, 6] += rng.uniform(-0.1, 0.1, n)  # phi
+    y0[:, 11] += rng.uniform(-10, 10, n)  # gamma_dot
+    return jnp.asarray(y0)
+
+
+def test_vmap_equals_loop_and_no_recompile():
+    coefficients = BFFL8.reconstructed
+    batch = _releases(5)
+    run = jax.vmap(lambda y: fj.simulate(y, coefficients, dt=0.05))
+    batched = run(batch)
+    looped = [fj.simulate(y, coefficients, dt=0.05) for y in batch]
+    stacked = jax.tree.map(lambda *xs: jnp.stack(xs), *looped)
+    # vmap and the loop do the same arithmetic per throw; adaptive steps may be
+    # batched differently only through round-off, hence 1e-10.
+    assert_tree_allclose(batched, stacked, rtol=1e-10, atol=1e-10)
+    assert np.all(np.asarray(batched.status) == simulation.LANDED)
+
+    # New values, same shapes: no new compilation of the solve.
+    cache = simulation._solve._cached._cache_size()
+    fj.simulate(batch[1] * 1.001, coefficients, dt=0.05)
+    fj.simulate(
+        batch[2], fj.Coefficients(*(0.9 * x for x in jax.tree.leaves(coefficients)),
+        spin_scale="sqrt(d/g)"), dt=0.05,
+    )  # fmt: skip
+    assert simulation._solve._cached._cache_size() == cache
+    run(batch * 1.001)
+    assert simulation._solve._cached._cache_size() == cache
+
+
+def test_batched_failure_is_reported_per_throw():
+    batch = _releases(3)
+    # Throw 1 is released below the ground; throw 2 gets a tiny step budget via a
+    # separate call (max_steps is static); under vmap the bad input is a status.
+    batch = batch.at[1, 2].set(-0.5)
+    trajs = jax.vmap(lambda y: fj.simulate(y, BFFL8.reconstructed, dt=None))(batch)
+    names = [fj.status_name(s) for s in trajs.status]
+    assert names == ["landed", "invalid_input", "landed"]
+    assert list(np.asarray(trajs.succeeded)) == [True, False, True]
+    short = fj.simulate(batch[0], BFFL8.reconstructed, dt=None, max_steps=3)
+    assert short.status_name == "max_steps_reached" and not bool(short.succeeded)
+
+
+def test_euler_singularity_stops_with_status():
+    # A disc tumbling end over end about b2 (no roll, no spin) passes theta = -pi/2:
+    # the Euler set breaks down and the solve must stop there, finite.
+    y0 = BFFL8.state0.to_array().at[6].set(0.0).at[9].set(0.0).at[10].set(-40.0).at[11].set(0.0)
+    traj = fj.simulate(y0, fj.Coefficients.zero(), t_end=1.0, ground=False)
+    assert traj.status_name == "euler_singularity"
+    assert abs(np.cos(float(traj.y_final[7]))) == pytest.approx(fj.EULER_MARGIN, rel=1e-6)
+    assert np.all(np.isfinite(np.asarray(traj.y_final)))
+
+
+def test_float32_works():
+    y0 = BFFL8.state0.to_array().astype(jnp.float32)
+    c = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), BFFL8.reconstructed)
+    disc = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), fj.Disc())
+    env = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), fj.Environment())
+    traj32 = fj.simulate(y0, c, disc, env, dt=None, rtol=1e-5, atol=1e-5)
+    traj64 = fj.simulate(BFFL8.state0, BFFL8.reconstructed, dt=None)
+    assert traj32.y_final.dtype == jnp.float32 and traj32.status_name == "landed"
+    # float32 round-off and the looser tolerance move the landing by ~mm.
+    np.testing.assert_allclose(np.asarray(traj32.y_final[:2]), np.asarray(traj64.y_final[:2]),
+                               atol=5e-3)  # fmt: skip
