@@ -90,3 +90,19 @@ def invalid_input_mask(y0, coefficients, disc, environment, t_end, ground: bool)
         bad |= g == 0
     bad |= ~finite(t_end) | (t_end <= 0)
     return bad
+
+
+def check_output_times(ts, t_end) -> None:
+    """Raises ``ValueError`` unless concrete output times are 1-D, finite,
+    non-decreasing and within ``[0, t_end]``."""
+    if ts.ndim != 1:
+        raise ValueError(f"output times ts must be 1-D, got shape {ts.shape}")
+    t, t1 = _concrete(ts), _concrete(t_end)
+    if t is None or t.size == 0:
+        return
+    if not np.all(np.isfinite(t)):
+        raise ValueError("output times ts must be finite")
+    if np.any(np.diff(t) < 0):
+        raise ValueError("output times ts must be non-decreasing")
+    if t[0] < 0 or (t1 is not None and t[-1] > t1):
+        raise ValueError(f"output times ts must lie in [0, t_end = {t1}], got [{t[0]}, {t[-1]}]")

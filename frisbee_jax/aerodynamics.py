@@ -17,9 +17,9 @@ With ``s = sqrt(u² + v²)``, ``V = |v|``, ``β = atan2(v, u)`` and the D frame
 
 Because ``sin α = −w/V`` and ``cos α = s/V``, the force is evaluated as
 ``F_D = (ρ A V / 2) (−C_l w − C_d s, 0, C_l s − C_d w)``, which needs no
-trigonometry of α and is smooth at V = 0.  Where a direction is undefined
-(s = 0 or V = 0) a finite fallback is used (see :func:`aero_quantities`) so that
-values and gradients stay finite.
+trigonometry of α and vanishes like V² (with a zero gradient) as V → 0.  Where
+a direction is undefined (s = 0 or V = 0) a finite fallback is used (see
+:func:`aero_quantities`) so that values and gradients stay finite.
 """
 
 from typing import Literal

@@ -24,7 +24,7 @@ import jax.numpy as jnp
 import optimistix as optx
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
-from ._checks import check_inputs, invalid_input_mask
+from ._checks import check_inputs, check_output_times, invalid_input_mask
 from .aerodynamics import Coefficients
 from .dynamics import EULER_MARGIN, vector_field
 from .parameters import Disc, Environment
@@ -135,6 +135,7 @@ def _solve(y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, m
     safe = lambda x, ok: jnp.where(invalid, ok, x)  # noqa: E731
     disc = jax.tree.map(lambda x: safe(x, 1.0), disc)
     environment = jax.tree.map(lambda x: safe(x, 1.0), environment)
+    coefficients = jax.tree.map(lambda x: safe(x, 0.0), coefficients)
     t_end = safe(t_end, 1.0)
 
     side = jnp.where(jnp.cos(y0[7]) >= 0, 1.0, -1.0).astype(y0.dtype)
@@ -203,7 +204,8 @@ def _as_vector(state0) -> Float[Array, "12"]:
 def output_times(t_end: float, dt: float) -> Float[Array, " n"]:
     """The regular output grid ``0, dt, 2 dt, …`` up to and including ``t_end`` [s]."""
     n = math.floor(t_end / dt * (1 + 1e-12)) + 1
-    return jnp.arange(n) * jnp.asarray(dt)
+    # Clipped so that round-off in n * dt never puts a point past t_end.
+    return jnp.minimum(jnp.arange(n) * jnp.asarray(dt), t_end)
 
 
 def simulate(
@@ -267,6 +269,7 @@ def simulate(
                 raise ValueError("a traced t_end needs explicit output times: pass ts (or dt=None)")
             ts = output_times(float(t_end), float(dt))
     ts = jnp.asarray(ts, dtype=y0.dtype)
+    check_output_times(ts, t_end)
     t_end = jnp.asarray(t_end, dtype=y0.dtype)
     return _solve(
         y0, coefficients, disc, environment, t_end, ts,

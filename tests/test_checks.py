@@ -115,3 +115,28 @@ def test_flat_fall_stays_on_the_axis():
     y0 = jnp.zeros(12).at[2].set(1.0).at[5].set(-3.0).at[11].set(-30.0)
     y1 = fj.simulate(y0, C, t_end=0.3, dt=None, ground=False).y_final
     np.testing.assert_allclose(np.asarray(y1)[[0, 1, 3, 4]], 0.0, atol=1e-12)
+
+
+def test_output_grid_ends_exactly_at_t_end():
+    # 0.3 / 0.1 is not exact in binary: the grid must still end at t_end, not past it.
+    ts = fj.output_times(0.3, 0.1)
+    assert ts.shape == (4,) and float(ts[-1]) == 0.3
+
+
+def test_bad_output_times():
+    with pytest.raises(ValueError, match="must lie in \\[0, t_end = 1.0\\]"):
+        fj.simulate(Y0, C, t_end=1.0, ts=jnp.array([0.0, 2.0]))
+    with pytest.raises(ValueError, match="non-decreasing"):
+        fj.simulate(Y0, C, t_end=1.0, ts=jnp.array([0.5, 0.2]))
+    with pytest.raises(ValueError, match="must be 1-D"):
+        fj.simulate(Y0, C, t_end=1.0, ts=jnp.zeros((2, 2)))
+
+
+def test_traced_nonfinite_coefficient_does_not_burn_the_step_budget():
+    def run(c_nr):
+        c = fj.Coefficients(*(jax.tree.leaves(C)[:7]), c_nr, spin_scale=C.spin_scale)
+        return fj.simulate(Y0, c, dt=None)
+
+    traj = jax.jit(run)(jnp.nan)
+    assert traj.status_name == "invalid_input"
+    assert int(traj.n_steps) < 10  # a placeholder flight, not max_steps of NaNs
