@@ -109,8 +109,15 @@ class Trajectory(eqx.Module):
         return rows
 
 
+# Event values are returned in JAX's default float type: diffrax compares them in a
+# lax.cond against a Python 0.0, which has that type (float64 under x64 even when
+# the state is float32).
+def _event_value(x):
+    return jnp.asarray(x, jnp.result_type(float))
+
+
 def _ground(t, y, args, **kwargs):
-    return y[2]
+    return _event_value(y[2])
 
 
 def _euler_margin(side):
@@ -120,7 +127,7 @@ def _euler_margin(side):
     on |cos θ| alone could be stepped over."""
 
     def cond(t, y, args, **kwargs):
-        return side * jnp.cos(y[7]) - EULER_MARGIN
+        return _event_value(side * jnp.cos(y[7]) - EULER_MARGIN)
 
     return cond
 
@@ -221,7 +228,7 @@ def simulate(
     rtol: float = 1e-8,
     atol: float = 1e-8,
     max_steps: int = 10_000,
-    root_tol: float = 1e-12,
+    root_tol: float | None = None,
 ) -> Trajectory:
     """Simulates one flight of the Hubbard & Hummel model.
 
@@ -239,7 +246,9 @@ def simulate(
             section-4 flights run with ``ground=False``.
         rtol, atol: relative and absolute tolerances of the step-size controller.
         max_steps: step budget; exceeding it gives the status ``max_steps_reached``.
-        root_tol: tolerance of the Newton root find of the landing time [s].
+        root_tol: tolerance of the Newton root find of the landing time [s];
+            default ``max(1e-12, 100 ε)`` for the state's float type (1e-12 in
+            float64, about 1e-5 in float32).
 
     Returns:
         A :class:`Trajectory`.  Solver failures are reported in its ``status``,
@@ -258,6 +267,13 @@ def simulate(
     if not isinstance(coefficients, Coefficients):
         raise TypeError(f"coefficients must be a Coefficients, got {type(coefficients).__name__}")
     y0 = _as_vector(state0)
+    # One dtype for everything, from the state (float64 when x64 is on), and no
+    # weak types: otherwise equal calls could compile twice.
+    dtype = y0.dtype if jnp.issubdtype(y0.dtype, jnp.floating) else jnp.result_type(float)
+    y0 = jnp.asarray(y0, dtype)
+    coefficients, disc, environment = jax.tree.map(
+        lambda x: jnp.asarray(x, dtype), (coefficients, disc, environment)
+    )
     check_inputs(y0, coefficients, disc, environment, t_end, ground)
     if ts is None:
         if dt is None:
@@ -270,6 +286,8 @@ def simulate(
             ts = output_times(float(t_end), float(dt))
     ts = jnp.asarray(ts, dtype=y0.dtype)
     check_output_times(ts, t_end)
+    if root_tol is None:
+        root_tol = max(1e-12, 100 * float(jnp.finfo(dtype).eps))
     t_end = jnp.asarray(t_end, dtype=y0.dtype)
     return _solve(
         y0, coefficients, disc, environment, t_end, ts,

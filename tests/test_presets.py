@@ -23,7 +23,9 @@ def test_tables_as_printed():
     assert f.table1.as_dict() == {
         "C_lo": 1.17, "C_la": 0.28, "C_do": 5.07, "C_da": 0.077,
         "C_Ma": 0.22, "C_Ma_dot": 0.025, "C_Rg": -0.0030, "C_Nr": -0.00000025,
+        "C_M0": 0.0, "C_Rp": 0.0, "C_Mq": 0.0,
     }  # fmt: skip
+    assert f.table1.is_paper_model and f.reconstructed.is_paper_model
     assert f.table1.spin_scale == "none" and f.reconstructed.spin_scale == "sqrt(d/g)"
     r = f.reconstructed.as_dict()
     assert (r["C_lo"], r["C_la"], r["C_do"], r["C_da"]) == (0.28, 1.17, 0.077, 5.07)

@@ -1,0 +1,135 @@
+"""File input and output for the command line: atomic writes, CSV and JSON
+trajectories.
+
+Every file is written atomically: the content goes to a temporary file in the
+target directory, is flushed and fsynced, and then replaces the target with
+``os.replace``.  A reader therefore sees the old file or the complete new one,
+never a half-written one, and an error midway leaves the target untouched.
+Parent directories are created as needed.
+
+This module knows nothing about physics; it converts between files and the
+public objects of :mod:`frisbee_jax`.
+"""
+
+import contextlib
+import json
+import math
+import os
+import tempfile
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+
+from .state import STATE_NAMES
+
+__all__ = [
+    "CSV_HEADER",
+    "atomic_open",
+    "write_text",
+    "write_csv",
+    "write_json",
+    "trajectory_summary",
+]
+
+CSV_HEADER: tuple[str, ...] = ("t", *STATE_NAMES)
+"""Columns of a trajectory CSV: the time [s] and the 12 state components."""
+
+
+@contextlib.contextmanager
+def atomic_open(path: str | os.PathLike, mode: str = "w") -> Iterator[IO]:
+    """Opens a temporary file that replaces ``path`` when the block ends cleanly.
+
+    Args:
+        path: the target file; its parent directories are created.
+        mode: ``"w"`` (text, UTF-8, ``\\n`` line endings) or ``"wb"``.
+
+    If the block raises, the temporary file is removed and ``path`` is left as
+    it was.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        text = {"encoding": "utf-8", "newline": "\n"} if mode == "w" else {}
+        with os.fdopen(fd, mode, **text) as f:
+            yield f
+            f.flush()
+            os.fsync(f.fileno())
+        # mkstemp creates the file with mode 0600; give it the usual permissions.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def write_text(path: str | os.PathLike, text: str) -> None:
+    """Writes ``text`` to ``path`` atomically."""
+    with atomic_open(path) as f:
+        f.write(text)
+
+
+def _number(x) -> str:
+    # repr of a Python float is the shortest string that round-trips exactly.
+    return repr(float(x))
+
+
+def write_csv(
+    path: str | os.PathLike, rows: np.ndarray, header: Sequence[str] = CSV_HEADER
+) -> None:
+    """Writes a 2-D array of numbers as CSV with full (round-trip) precision.
+
+    Args:
+        path: target file.
+        rows: array of shape ``(n, len(header))``, e.g. ``Trajectory.rows()``.
+        header: the column names.
+    """
+    rows = np.asarray(rows, dtype=float)
+    if rows.ndim != 2 or rows.shape[1] != len(header):
+        raise ValueError(f"rows must have shape (n, {len(header)}), got {rows.shape}")
+    lines = [",".join(header)]
+    lines += [",".join(_number(x) for x in row) for row in rows]
+    write_text(path, "\n".join(lines) + "\n")
+
+
+def write_json(path: str | os.PathLike, obj) -> None:
+    """Writes ``obj`` as indented, strict JSON (no NaN or Infinity)."""
+    write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def _json_float(x) -> float | None:
+    # JSON has no NaN or Infinity: a non-finite value (a failed solve) becomes null.
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def trajectory_summary(trajectory) -> dict:
+    """The JSON summary of one concrete, unbatched :class:`Trajectory`.
+
+    Returns:
+        ``{"landed": bool, "landing": {"t", "x", "y"} or None,
+        "final_state": {name: float for the 12 STATE_NAMES}, "status": str}``;
+        non-finite numbers (possible after a failed solve) are ``None``.
+    """
+    y_final = np.asarray(trajectory.y_final, dtype=float)
+    landed = bool(trajectory.landed)
+    landing = None
+    if landed:
+        landing = {
+            "t": _json_float(trajectory.t_final),
+            "x": _json_float(y_final[0]),
+            "y": _json_float(y_final[1]),
+        }
+    return {
+        "landed": landed,
+        "landing": landing,
+        "final_state": {name: _json_float(v) for name, v in zip(STATE_NAMES, y_final, strict=True)},
+        "status": trajectory.status_name,
+    }
