@@ -1,19 +1,31 @@
 """frisbee_jax: a differentiable Frisbee flight simulator in JAX.
 
 The model is Hubbard & Hummel, "Simulation of Frisbee Flight", with the
-conventions of ``design/equations.md``.  Enable float64 yourself
+conventions of ``design/equations.md`` and the general aerodynamics of
+``design/aerodynamics.md``.  Enable float64 yourself
 (``jax.config.update("jax_enable_x64", True)``) for physics and gradient work;
 importing this package does not change JAX's configuration.
 """
 
+from .aerodynamics import ALL_COEFFICIENT_NAMES as ALL_COEFFICIENT_NAMES
 from .aerodynamics import COEFFICIENT_NAMES as COEFFICIENT_NAMES
+from .aerodynamics import GENERAL_COEFFICIENT_NAMES as GENERAL_COEFFICIENT_NAMES
+from .aerodynamics import OPTIONS as OPTIONS
 from .aerodynamics import SPIN_SCALES as SPIN_SCALES
 from .aerodynamics import Coefficients as Coefficients
 from .aerodynamics import aero_forces_moments as aero_forces_moments
+from .discs import DEFAULT_DISC as DEFAULT_DISC
+from .discs import DISC_PRESETS as DISC_PRESETS
+from .discs import DiscPreset as DiscPreset
+from .discs import coefficients_from_dict as coefficients_from_dict
+from .discs import coefficients_to_json as coefficients_to_json
+from .discs import disc_preset as disc_preset
+from .discs import load_coefficients as load_coefficients
 from .dynamics import EULER_MARGIN as EULER_MARGIN
 from .dynamics import vector_field as vector_field
 from .parameters import Disc as Disc
 from .parameters import Environment as Environment
+from .parameters import air_density as air_density
 from .plot import plot_flight as plot_flight
 from .plot import plot_path as plot_path
 from .plot import plot_states as plot_states
@@ -29,24 +41,43 @@ from .simulation import simulate as simulate
 from .simulation import status_name as status_name
 from .state import STATE_NAMES as STATE_NAMES
 from .state import State as State
+from .throw import THROW_FIELDS as THROW_FIELDS
+from .throw import Throw as Throw
+from .wind import ConstantWind as ConstantWind
+from .wind import LogWind as LogWind
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
+    "ALL_COEFFICIENT_NAMES",
     "COEFFICIENT_NAMES",
     "COEFFICIENT_SETS",
     "Coefficients",
+    "ConstantWind",
+    "DEFAULT_DISC",
+    "DISC_PRESETS",
     "Disc",
+    "DiscPreset",
     "EULER_MARGIN",
     "Environment",
     "FLIGHTS",
+    "GENERAL_COEFFICIENT_NAMES",
+    "LogWind",
+    "OPTIONS",
     "PaperFlight",
+    "SPIN_SCALES",
     "STATE_NAMES",
     "STATUS_NAMES",
-    "SPIN_SCALES",
     "State",
+    "THROW_FIELDS",
+    "Throw",
     "Trajectory",
     "aero_forces_moments",
+    "air_density",
+    "coefficients_from_dict",
+    "coefficients_to_json",
+    "disc_preset",
+    "load_coefficients",
     "output_times",
     "paper_flight",
     "plot_flight",

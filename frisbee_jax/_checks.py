@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .aerodynamics import COEFFICIENT_NAMES
+from .aerodynamics import ALL_COEFFICIENT_NAMES
 from .dynamics import EULER_MARGIN
 from .state import STATE_NAMES
 
@@ -45,10 +45,14 @@ def check_inputs(y0, coefficients, disc, environment, t_end, ground: bool) -> No
                 f"initial z = {y[2]:.6g} m is at or below the ground; "
                 "release above z = 0 or switch the ground off"
             )
-    for name in COEFFICIENT_NAMES:
+    for name in ALL_COEFFICIENT_NAMES:
         c = _concrete(getattr(coefficients, name))
         if c is not None and not np.all(np.isfinite(c)):
             raise ValueError(f"coefficient {name} = {c} is not finite")
+    if coefficients.drag_min == "zero_lift":
+        c = _concrete(coefficients.C_la)
+        if c is not None and np.any(c == 0):
+            raise ValueError("drag_min 'zero_lift' needs C_la != 0 (alpha0 = -C_lo/C_la)")
     for name in _DISC_FIELDS:
         value = _concrete(getattr(disc, name))
         if value is not None and not (np.all(np.isfinite(value)) and np.all(value > 0)):
@@ -65,8 +69,19 @@ def check_inputs(y0, coefficients, disc, environment, t_end, ground: bool) -> No
     g = _concrete(environment.gravity)
     if g is not None and not (np.all(np.isfinite(g)) and np.all(g >= 0)):
         raise ValueError(f"gravity = {g} m/s^2 must be non-negative and finite")
-    if g is not None and coefficients.spin_scale == "sqrt(d/g)" and np.any(g == 0):
-        raise ValueError("spin_scale 'sqrt(d/g)' needs gravity > 0, got gravity = 0")
+    if g is not None and np.any(g == 0):
+        if coefficients.spin_scale == "sqrt(d/g)":
+            raise ValueError("spin_scale 'sqrt(d/g)' needs gravity > 0, got gravity = 0")
+        if coefficients.spin_down == "dynamic_pressure":
+            raise ValueError("spin_down 'dynamic_pressure' needs gravity > 0, got gravity = 0")
+        for name in ("C_Rp", "C_Mq"):
+            c = _concrete(getattr(coefficients, name))
+            if c is not None and np.any(c != 0):
+                raise ValueError(f"{name} (on the rate scaled by sqrt(d/g)) needs gravity > 0")
+    for path, leaf in jax.tree_util.tree_leaves_with_path(environment.wind):
+        value = _concrete(leaf)
+        if value is not None and not np.all(np.isfinite(value)):
+            raise ValueError(f"wind{jax.tree_util.keystr(path)} = {value} is not finite")
     t = _concrete(t_end)
     if t is not None and not (np.isfinite(t) and t > 0):
         raise ValueError(f"t_end = {t} s must be positive and finite")
@@ -78,16 +93,21 @@ def invalid_input_mask(y0, coefficients, disc, environment, t_end, ground: bool)
     bad = ~finite(y0) | (jnp.cos(y0[7]) ** 2 <= EULER_MARGIN**2)
     if ground:
         bad |= y0[2] <= 0
-    for name in COEFFICIENT_NAMES:
+    for name in ALL_COEFFICIENT_NAMES:
         bad |= ~finite(getattr(coefficients, name))
+    if coefficients.drag_min == "zero_lift":
+        bad |= coefficients.C_la == 0
     for name in _DISC_FIELDS:
         x = getattr(disc, name)
         bad |= ~finite(x) | (x <= 0)
     bad |= disc.I_axial > 2 * disc.I_diametral
     rho, g = environment.air_density, environment.gravity
     bad |= ~finite(rho) | (rho <= 0) | ~finite(g) | (g < 0)
-    if coefficients.spin_scale == "sqrt(d/g)":
+    if coefficients.spin_scale == "sqrt(d/g)" or coefficients.spin_down == "dynamic_pressure":
         bad |= g == 0
+    bad |= (g == 0) & ((coefficients.C_Rp != 0) | (coefficients.C_Mq != 0))
+    for leaf in jax.tree.leaves(environment.wind):
+        bad |= ~finite(leaf)
     bad |= ~finite(t_end) | (t_end <= 0)
     return bad
 

@@ -15,6 +15,12 @@ With ``s = sqrt(u² + v²)``, ``V = |v|``, ``β = atan2(v, u)`` and the D frame
   ``M3 = −C_Nr ω3``, where ``p_d = ω·d1``, ``q_d = ω·d2`` and ``ω3 = φ' sin θ + γ'``
   (``−q_d`` is the nose-up pitch rate α' of the paper's C_Mα' α' term).
 
+The general model (``design/aerodynamics.md``) adds, with τ = sqrt(d/g):
+``C_d = C_do + C_dα (α − α0)²`` (option), ``+ q A d C_M0`` in M2, the extra
+dampings ``− q A d τ (C_Rp p_d)`` in M1 and ``− q A d τ (C_Mq q_d)`` in M2, and the
+spin-down ``M3 = −q A d C_Nr τ ω3`` (option).  All velocities are relative to
+the air: ``v − W`` with the wind W of the environment.
+
 Because ``sin α = −w/V`` and ``cos α = s/V``, the force is evaluated as
 ``F_D = (ρ A V / 2) (−C_l w − C_d s, 0, C_l s − C_d w)``, which needs no
 trigonometry of α and vanishes like V² (with a zero gradient) as V → 0.  Where
@@ -28,11 +34,16 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from .frames import T_NB
 from .parameters import Disc, Environment
 
 __all__ = [
     "Coefficients",
     "SPIN_SCALES",
+    "OPTIONS",
+    "COEFFICIENT_NAMES",
+    "GENERAL_COEFFICIENT_NAMES",
+    "ALL_COEFFICIENT_NAMES",
     "AeroQuantities",
     "aero_quantities",
     "aero_forces_moments",
@@ -41,31 +52,61 @@ __all__ = [
 SPIN_SCALES: tuple[str, ...] = ("none", "sqrt(d/g)")
 """Allowed values of :attr:`Coefficients.spin_scale`."""
 
+OPTIONS: dict[str, tuple[str, ...]] = {
+    "spin_scale": SPIN_SCALES,
+    "spin_down": ("paper", "dynamic_pressure"),
+    "drag_min": ("zero_alpha", "zero_lift"),
+}
+"""The static model options of :class:`Coefficients` and their allowed values."""
+
 COEFFICIENT_NAMES: tuple[str, ...] = (
     "C_lo", "C_la", "C_do", "C_da", "C_Ma", "C_Ma_dot", "C_Rg", "C_Nr",
 )  # fmt: skip
-"""The eight aerodynamic coefficients, in the order of the paper's Table 1."""
+"""The paper's eight aerodynamic coefficients, in the order of its Table 1."""
+
+GENERAL_COEFFICIENT_NAMES: tuple[str, ...] = ("C_M0", "C_Rp", "C_Mq")
+"""The terms the general model adds to the paper's (zero in the paper's model)."""
+
+ALL_COEFFICIENT_NAMES: tuple[str, ...] = COEFFICIENT_NAMES + GENERAL_COEFFICIENT_NAMES
+"""All coefficients, in field order."""
 
 # Below this squared speed [m²/s²] a direction (β or α) is taken as undefined.
 _TINY_SPEED2 = 1e-20
 
 
 class Coefficients(eqx.Module):
-    """The paper's eight aerodynamic coefficients (Table 1) and the spin scaling.
+    """Aerodynamic coefficients: the paper's eight (Table 1) and the general terms.
+
+    With every general term at its default (zero, ``spin_down="paper"``,
+    ``drag_min="zero_alpha"``) this is exactly the paper's model.  The general
+    terms are those of Hummel's later work on the same disc (``design/aerodynamics.md``).
+    Signs follow our frames: M2 is about d2 (pointing left), so **positive M2 is
+    nose-down**; M1 is about d1 (forward), positive rolls the right edge down.
 
     Attributes:
         C_lo: lift coefficient at zero angle of attack, C_lo [-].
         C_la: lift slope, C_lα [1/rad].
-        C_do: drag coefficient at zero angle of attack, C_do [-].
+        C_do: drag coefficient at the drag minimum, C_do [-].
         C_da: quadratic drag coefficient, C_dα [1/rad²].
-        C_Ma: pitching-moment slope, C_Mα [1/rad]; positive M2 is nose-down.
-        C_Ma_dot: pitch and roll damping, the paper's C_Mα' [s]; positive damps.
-        C_Rg: spin ("rolling Magnus") roll moment, C_Rγ [s].
-        C_Nr: spin-down coefficient, C_Nr [N m s]; positive slows the spin.
-        spin_scale: static model option for the spin rate in the C_Rγ term:
-            ``"none"`` uses γ' as printed (σ = 1); ``"sqrt(d/g)"`` multiplies it by
-            σ = sqrt(d/g) [s], the nondimensionalisation of Hummel's later work
-            (part of the *hypothetical* section-4 reconstruction, see ``presets``).
+        C_Ma: pitching-moment slope, C_Mα [1/rad] (positive: nose-down with α).
+        C_Ma_dot: the paper's shared pitch and roll damping C_Mα' [s]; positive damps.
+        C_Rg: spin ("rolling Magnus") roll moment, C_Rγ [s, or - with σ = sqrt(d/g)].
+        C_Nr: spin-down coefficient; positive slows the spin.  [N m s] with
+            ``spin_down="paper"``, [-] with ``spin_down="dynamic_pressure"``.
+        C_M0: pitching moment at zero angle of attack [-] (positive: nose-down).
+        C_Rp: additional roll damping [-], on the nondimensional roll rate
+            ``sqrt(d/g) p_d``; positive damps.
+        C_Mq: additional pitch damping [-], on the nondimensional pitch rate
+            ``sqrt(d/g) q_d``; positive damps.
+        spin_scale: static; the spin rate in the C_Rγ term is multiplied by σ:
+            ``"none"`` (σ = 1, as printed) or ``"sqrt(d/g)"`` (σ = sqrt(d/g) [s], the
+            nondimensionalisation of Hummel's later work, and part of the
+            *hypothetical* section-4 reconstruction, see ``presets``).
+        spin_down: static; ``"paper"``: M3 = −C_Nr ω3; ``"dynamic_pressure"``:
+            M3 = −q A d C_Nr sqrt(d/g) ω3.
+        drag_min: static; ``"zero_alpha"``: C_d = C_do + C_dα α² (as printed);
+            ``"zero_lift"``: C_d = C_do + C_dα (α − α0)² with α0 = −C_lo/C_lα, the
+            zero-lift angle, where Potts and Crowther's data put the drag minimum.
     """
 
     C_lo: Float[Array, ""] = eqx.field(converter=jnp.asarray)
@@ -76,21 +117,45 @@ class Coefficients(eqx.Module):
     C_Ma_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
     C_Rg: Float[Array, ""] = eqx.field(converter=jnp.asarray)
     C_Nr: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    C_M0: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
+    C_Rp: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
+    C_Mq: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
     spin_scale: Literal["none", "sqrt(d/g)"] = eqx.field(default="none", static=True)
+    spin_down: Literal["paper", "dynamic_pressure"] = eqx.field(default="paper", static=True)
+    drag_min: Literal["zero_alpha", "zero_lift"] = eqx.field(default="zero_alpha", static=True)
 
     def __check_init__(self):
-        if self.spin_scale not in SPIN_SCALES:
-            raise ValueError(f"spin_scale must be one of {SPIN_SCALES}, got {self.spin_scale!r}")
+        for name, allowed in OPTIONS.items():
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
 
     @classmethod
     def zero(cls, dtype=None) -> "Coefficients":
         """All coefficients zero: no aerodynamic force or moment (a ballistic disc)."""
         z = jnp.zeros((), dtype)
-        return cls(*(z for _ in COEFFICIENT_NAMES))
+        return cls(*(z for _ in ALL_COEFFICIENT_NAMES))
+
+    @property
+    def is_paper_model(self) -> bool:
+        """Whether the general terms are off (concrete values only): the paper's model."""
+        return (
+            self.spin_down == "paper"
+            and self.drag_min == "zero_alpha"
+            and all(float(getattr(self, n)) == 0.0 for n in GENERAL_COEFFICIENT_NAMES)
+        )
+
+    @property
+    def alpha0(self) -> Float[Array, ""]:
+        """Zero-lift angle of attack α0 = −C_lo / C_lα [rad]."""
+        return -self.C_lo / self.C_la
 
     def as_dict(self) -> dict[str, float]:
-        """The eight coefficients as ``{name: float}`` (concrete values only)."""
-        return {n: float(getattr(self, n)) for n in COEFFICIENT_NAMES}
+        """All eleven coefficients as ``{name: float}`` (concrete values only)."""
+        return {n: float(getattr(self, n)) for n in ALL_COEFFICIENT_NAMES}
+
+    def options(self) -> dict[str, str]:
+        """The static model options as ``{name: value}``."""
+        return {n: getattr(self, n) for n in OPTIONS}
 
 
 def _safe_hypot(*xs: Float[Array, ""]) -> tuple[Float[Array, ""], Array]:
@@ -141,6 +206,7 @@ def aero_forces_moments(
     coefficients: Coefficients,
     disc: Disc,
     environment: Environment,
+    t: Float[Array, ""] = 0.0,
 ) -> tuple[Float[Array, "3"], Float[Array, "3"]]:
     """Aerodynamic force [N] and moment about the centre of mass [N m], in B.
 
@@ -148,40 +214,60 @@ def aero_forces_moments(
         state_vector: the 12-state ``(x, y, z, u, v, w, φ, θ, γ, φ', θ', γ')``.
         coefficients: the aerodynamic coefficients.
         disc: mass properties and size (only ``area`` and ``diameter`` are used).
-        environment: air density (gravity enters only through ``spin_scale``).
+        environment: air density, wind, and gravity (which enters only the
+            nondimensional rates ``sqrt(d/g) ω``).
+        t: time [s], for a time-dependent wind.
 
     Returns:
         ``(F_B, M_B)``: force and moment components in the non-spinning frame B.
     """
     c = coefficients
-    _, _, _, u, v, w, _, theta, _, phi_dot, theta_dot, gamma_dot = state_vector
+    x, y, z, u, v, w, phi, theta, _, phi_dot, theta_dot, gamma_dot = state_vector
+    # Air-relative velocity in B: v − T(φ, θ)ᵀ W.
+    W_B = T_NB(phi, theta).T @ environment.wind(jnp.stack([x, y, z]), t)
+    u, v, w = u - W_B[0], v - W_B[1], w - W_B[2]
     aq = aero_quantities(u, v, w)
     cb, sb, alpha, V, s = aq.cos_beta, aq.sin_beta, aq.alpha, aq.speed, aq.in_plane_speed
     rho, A, d = environment.air_density, disc.area, disc.diameter
 
     # Forces in D, written with sin α = −w/V and cos α = s/V (see module docstring).
     C_l = c.C_lo + c.C_la * alpha
-    C_d = c.C_do + c.C_da * alpha**2
+    alpha_drag = alpha - c.alpha0 if c.drag_min == "zero_lift" else alpha
+    C_d = c.C_do + c.C_da * alpha_drag**2
     k = 0.5 * rho * A * V
     F_d1 = k * (-C_l * w - C_d * s)
     F_d3 = k * (C_l * s - C_d * w)
 
-    # Moments.  The damping term −C_Mα' (p_d d1 + q_d d2) is −C_Mα' times the
-    # in-plane part of ω, whatever β is, so it is evaluated directly in B.
     omega1 = phi_dot * jnp.cos(theta)
     omega2 = theta_dot
     omega3 = phi_dot * jnp.sin(theta) + gamma_dot
-    if c.spin_scale == "sqrt(d/g)":
-        sigma = jnp.sqrt(d / environment.gravity)
-    else:
-        sigma = 1.0
     qAd = 0.5 * rho * V**2 * A * d
-    M1 = qAd * c.C_Rg * sigma * gamma_dot  # about d1
-    M2 = qAd * c.C_Ma * alpha  # about d2; positive is nose-down
-    M_damp = -qAd * c.C_Ma_dot
-    M3 = -c.C_Nr * omega3
+    # Hummel's nondimensional time scale [s].  Without gravity it is undefined; the
+    # input checks then require every term that uses it to be zero, and the
+    # placeholder g = 1 only keeps those zero terms from becoming 0 · inf.
+    g = environment.gravity
+    sigma = jnp.sqrt(d / jnp.where(g > 0, g, 1.0))
+    spin_sigma = sigma if c.spin_scale == "sqrt(d/g)" else 1.0
+    M1 = qAd * c.C_Rg * spin_sigma * gamma_dot  # about d1
+    M2 = qAd * (c.C_M0 + c.C_Ma * alpha)  # about d2; positive is nose-down
+
+    # Damping: −qAd (k_roll p_d d1 + k_pitch q_d d2), with k_roll = C_Mα' + σ C_Rp
+    # and k_pitch = C_Mα' + σ C_Mq.  Split into an isotropic part, −qAd k_iso ω_inplane
+    # (independent of β, so defined even at s = 0), and an anisotropic part along
+    # (p_d d1 − q_d d2), which needs d1 and vanishes where d1 is undefined.
+    k_iso = c.C_Ma_dot + 0.5 * sigma * (c.C_Rp + c.C_Mq)
+    k_aniso = 0.5 * sigma * (c.C_Rp - c.C_Mq)
+    p_d = omega1 * cb + omega2 * sb
+    q_d = -omega1 * sb + omega2 * cb
+    damp1 = -qAd * (k_iso * omega1 + k_aniso * (p_d * cb + q_d * sb))
+    damp2 = -qAd * (k_iso * omega2 + k_aniso * (p_d * sb - q_d * cb))
+
+    if c.spin_down == "dynamic_pressure":
+        M3 = -qAd * c.C_Nr * sigma * omega3
+    else:
+        M3 = -c.C_Nr * omega3
 
     # T2 = R3(β) maps D components to B components.
     F_B = jnp.stack([F_d1 * cb, F_d1 * sb, F_d3])
-    M_B = jnp.stack([M1 * cb - M2 * sb + M_damp * omega1, M1 * sb + M2 * cb + M_damp * omega2, M3])
+    M_B = jnp.stack([M1 * cb - M2 * sb + damp1, M1 * sb + M2 * cb + damp2, M3])
     return F_B, M_B

@@ -40,21 +40,20 @@ def vector_field(
     """Time derivative of the 12-state.
 
     Args:
-        t: time [s] (the model is autonomous; ``t`` is unused).
+        t: time [s] (enters only through a time-dependent wind).
         y: the state vector.
         args: ``(coefficients, disc, environment)``.
 
     Returns:
         ``y'`` in the units of ``y`` per second.
     """
-    del t
     coefficients, disc, env = args
     _, _, _, u, v, w, phi, theta, _, phi_dot, theta_dot, gamma_dot = y
     m, I_a, I_d, g = disc.mass, disc.I_axial, disc.I_diametral, env.gravity
     s_phi, c_phi = jnp.sin(phi), jnp.cos(phi)
     s_th, c_th = jnp.sin(theta), jnp.cos(theta)
 
-    F_aero, M = aero_forces_moments(y, coefficients, disc, env)
+    F_aero, M = aero_forces_moments(y, coefficients, disc, env, t)
     F = F_aero + m * g * jnp.stack([c_phi * s_th, -s_phi, -c_phi * c_th])
 
     omega3 = phi_dot * s_th + gamma_dot

@@ -18,8 +18,8 @@ import pytest
 
 import frisbee_jax as fj
 from frisbee_jax._io import atomic_open
-from frisbee_jax.discs import load_coefficients
 from frisbee_jax.cli import main
+from frisbee_jax.discs import load_coefficients
 from tests.helpers import assert_tree_allclose
 
 HEADER = "t,x,y,z,u,v,w,phi,theta,gamma,phi_dot,theta_dot,gamma_dot"

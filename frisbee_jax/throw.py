@@ -1,0 +1,124 @@
+"""A human-friendly release, :class:`Throw`, and its exact conversion to the 12-state.
+
+Angles (see the figure in ``design/throw.md``):
+
+* ``launch_angle`` — elevation of the release velocity above the horizontal [rad];
+* ``heading`` — azimuth of the release velocity, from +x towards +y (to the
+  thrower's left), counter-clockwise seen from above [rad];
+* ``nose`` — the angle of attack at release [rad]: the disc plane is pitched
+  nose-up by ``nose`` relative to the velocity, so α(0) = ``nose`` exactly;
+* ``roll`` — bank of the disc about the velocity direction [rad]; **positive rolls
+  the right edge down** (seen by the thrower).  For a right-hand backhand (RHBH)
+  throw, roll < 0 is *hyzer* (left/outside edge down) and roll > 0 is *anhyzer*;
+  for a right-hand forehand it is the other way round;
+* ``spin`` — spin rate ω3 about the disc axis b3 (up) [rad/s].  **Negative is
+  clockwise seen from above**, the spin of a RHBH (or left-hand forehand) throw;
+  positive is a RHFH (or left-hand backhand) throw;
+* ``phi_dot``, ``theta_dot`` — wobble: the Euler rates φ', θ' at release [rad/s];
+* ``spin_angle`` — γ at release [rad] (where the markers are; no effect on flight).
+
+Construction, with e_v the velocity direction, e_r = (sin H, −cos H, 0) the
+horizontal right and e_u = e_r × e_v: the disc axis is
+``b3 = −sin(nose) e_v + cos(nose) (cos(roll) e_u + sin(roll) e_r)``; then
+θ = asin(b3·n1), φ = atan2(−b3·n2, b3·n3) (since b3 = T e3), (u, v, w) = Tᵀ v_N and
+γ' = spin − φ' sin θ.  :meth:`Throw.from_state` inverts it exactly.
+"""
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from .frames import T_NB
+from .state import State
+
+__all__ = ["Throw", "THROW_FIELDS"]
+
+THROW_FIELDS: tuple[str, ...] = (
+    "speed", "launch_angle", "heading", "nose", "roll", "spin", "height",
+    "x", "y", "phi_dot", "theta_dot", "spin_angle",
+)  # fmt: skip
+"""Names of the :class:`Throw` fields."""
+
+
+def _f(default):
+    return eqx.field(default=default, converter=jnp.asarray)
+
+
+class Throw(eqx.Module):
+    """A release described as a person would: speed, angles, spin, height.
+
+    Attributes (angles are documented in the module docstring):
+        speed: release speed |v| [m/s].
+        launch_angle: elevation of the velocity [rad].
+        heading: azimuth of the velocity, from +x towards +y [rad].
+        nose: angle of attack at release [rad].
+        roll: bank about the velocity, positive right edge down [rad].
+        spin: spin rate ω3 [rad/s]; negative = clockwise from above (RHBH).
+        height: release height z [m].
+        x, y: release position [m].
+        phi_dot, theta_dot: wobble, the Euler rates φ', θ' [rad/s].
+        spin_angle: γ at release [rad].
+    """
+
+    speed: Float[Array, ""] = _f(14.0)
+    launch_angle: Float[Array, ""] = _f(0.1)
+    heading: Float[Array, ""] = _f(0.0)
+    nose: Float[Array, ""] = _f(0.05)
+    roll: Float[Array, ""] = _f(0.0)
+    spin: Float[Array, ""] = _f(-60.0)
+    height: Float[Array, ""] = _f(1.0)
+    x: Float[Array, ""] = _f(0.0)
+    y: Float[Array, ""] = _f(0.0)
+    phi_dot: Float[Array, ""] = _f(0.0)
+    theta_dot: Float[Array, ""] = _f(0.0)
+    spin_angle: Float[Array, ""] = _f(0.0)
+
+    def _velocity_frame(self):
+        cL, sL = jnp.cos(self.launch_angle), jnp.sin(self.launch_angle)
+        cH, sH = jnp.cos(self.heading), jnp.sin(self.heading)
+        zero = jnp.zeros_like(cH)
+        e_v = jnp.stack([cL * cH, cL * sH, sL])
+        e_r = jnp.stack([sH, -cH, zero])
+        e_u = jnp.cross(e_r, e_v)
+        return e_v, e_r, e_u
+
+    def to_state(self) -> State:
+        """The exact 12-state of this release."""
+        e_v, e_r, e_u = self._velocity_frame()
+        cn, sn = jnp.cos(self.nose), jnp.sin(self.nose)
+        b3 = -sn * e_v + cn * (jnp.cos(self.roll) * e_u + jnp.sin(self.roll) * e_r)
+        theta = jnp.arcsin(jnp.clip(b3[0], -1.0, 1.0))
+        phi = jnp.arctan2(-b3[1], b3[2])
+        u, v, w = T_NB(phi, theta).T @ (self.speed * e_v)
+        gamma_dot = self.spin - self.phi_dot * jnp.sin(theta)
+        return State(
+            self.x, self.y, self.height, u, v, w, phi, theta, self.spin_angle,
+            self.phi_dot, self.theta_dot, gamma_dot,
+        )  # fmt: skip
+
+    @classmethod
+    def from_state(cls, state: State) -> "Throw":
+        """The release that :meth:`to_state` maps to ``state`` (its inverse).
+
+        The velocity must not be vertical (the heading and roll are then undefined).
+        """
+        T = T_NB(state.phi, state.theta)
+        v_N = T @ jnp.stack([state.u, state.v, state.w])
+        b3 = T[:, 2]
+        speed = jnp.linalg.norm(v_N)
+        launch = jnp.arcsin(jnp.clip(v_N[2] / speed, -1.0, 1.0))
+        heading = jnp.arctan2(v_N[1], v_N[0])
+        probe = cls(speed=speed, launch_angle=launch, heading=heading)
+        e_v, e_r, e_u = probe._velocity_frame()
+        nose = jnp.arcsin(jnp.clip(-jnp.dot(b3, e_v), -1.0, 1.0))
+        roll = jnp.arctan2(jnp.dot(b3, e_r), jnp.dot(b3, e_u))
+        spin = state.phi_dot * jnp.sin(state.theta) + state.gamma_dot
+        return cls(
+            speed=speed, launch_angle=launch, heading=heading, nose=nose, roll=roll,
+            spin=spin, height=state.z, x=state.x, y=state.y, phi_dot=state.phi_dot,
+            theta_dot=state.theta_dot, spin_angle=state.gamma,
+        )  # fmt: skip
+
+    def as_dict(self) -> dict[str, float]:
+        """The fields as ``{name: float}`` (concrete values only)."""
+        return {n: float(getattr(self, n)) for n in THROW_FIELDS}
