@@ -1,0 +1,133 @@
+"""Disc presets, the coefficients file format, and the ultrastar physical checks."""
+
+import json
+
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+from frisbee_jax.frames import T_NB
+
+PAPER8 = {"C_lo": 0.28, "C_la": 1.17, "C_do": 0.077, "C_da": 5.07, "C_Ma": 0.22,
+          "C_Ma_dot": 0.025, "C_Rg": -0.003, "C_Nr": -2.5e-7}  # fmt: skip
+
+
+def test_registry():
+    assert set(fj.DISC_PRESETS) == {
+        "ultrastar", "paper-fssh3", "paper-bffl8",
+        "paper-fssh3-reconstructed", "paper-bffl8-reconstructed",
+    }  # fmt: skip
+    for name in fj.DISC_PRESETS:
+        p = fj.disc_preset(name)
+        assert p.name == name and p.source
+    assert "HYPOTHESIS" in fj.disc_preset("paper-bffl8-reconstructed").notes
+    assert fj.disc_preset("paper-bffl8").coefficients.as_dict() == (
+        fj.paper_flight("bffl8").table1.as_dict()
+    )
+    assert fj.DEFAULT_DISC == "ultrastar"
+    with pytest.raises(ValueError, match="unknown disc 'frisbee'; expected one of ultrastar"):
+        fj.disc_preset("frisbee")
+
+
+def test_ultrastar_mapping():
+    c = fj.disc_preset("ultrastar").coefficients
+    # design/aerodynamics.md: thesis (z down, nose-up positive) -> ours (z up, M2 nose-down).
+    assert c.as_dict() == {
+        "C_lo": 0.3331, "C_la": 1.9124, "C_do": 0.1769, "C_da": 0.685, "C_Ma": -0.4338,
+        "C_Ma_dot": 0.0, "C_Rg": -0.00171, "C_Nr": 7.1e-6, "C_M0": 0.0821, "C_Rp": 0.0055,
+        "C_Mq": 0.005,
+    }  # fmt: skip
+    assert c.options() == {"spin_scale": "sqrt(d/g)", "spin_down": "dynamic_pressure",
+                           "drag_min": "zero_lift"}  # fmt: skip
+    assert not c.is_paper_model
+
+
+def test_paper_file_has_zero_extra_terms(tmp_path):
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps({**PAPER8, "spin_scale": "sqrt(d/g)"}))
+    c = fj.load_coefficients(path)
+    assert c.is_paper_model and c.spin_scale == "sqrt(d/g)"
+    assert c.as_dict() == {**PAPER8, "C_M0": 0.0, "C_Rp": 0.0, "C_Mq": 0.0}
+
+
+def test_general_file_round_trip(tmp_path):
+    c = fj.disc_preset("ultrastar").coefficients
+    path = tmp_path / "u.json"
+    path.write_text(json.dumps(fj.coefficients_to_json(c)))
+    back = fj.load_coefficients(path)
+    assert back.as_dict() == c.as_dict() and back.options() == c.options()
+
+
+@pytest.mark.parametrize(
+    "data, message",
+    [
+        ({k: v for k, v in PAPER8.items() if k != "C_Rg"}, "lacks the key\\(s\\) C_Rg"),
+        ({**PAPER8, "C_M0": 0.1}, "lacks the key\\(s\\) C_Rp, C_Mq \\(for the general set\\)"),
+        ({**PAPER8, "spin_down": "paper"}, "lacks the key\\(s\\) C_M0, C_Rp, C_Mq"),
+        ({**PAPER8, "CL0": 0.1}, "unknown key\\(s\\) 'CL0'"),
+        ({**PAPER8, "drag_min": "somewhere", "C_M0": 0, "C_Rp": 0, "C_Mq": 0},
+         "drag_min must be one of 'zero_alpha', 'zero_lift'"),
+        ({**PAPER8, "C_Nr": "small"}, 'C_Nr must be a finite number, got "small"'),
+        ([1, 2], "must hold a JSON object, got list"),
+    ],
+)  # fmt: skip
+def test_bad_files(tmp_path, data, message):
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(data))
+    with pytest.raises(ValueError, match=message):
+        fj.load_coefficients(path)
+
+
+def test_unreadable_and_malformed(tmp_path):
+    with pytest.raises(ValueError, match="cannot read coefficients file"):
+        fj.load_coefficients(tmp_path / "missing.json")
+    (tmp_path / "m.json").write_text('{"C_lo": ')
+    with pytest.raises(ValueError, match="is not valid JSON"):
+        fj.load_coefficients(tmp_path / "m.json")
+
+
+def _ultrastar_flight(throw):
+    p = fj.disc_preset("ultrastar")
+    traj = fj.simulate(throw.to_state(), p.coefficients, p.disc, dt=0.01)
+    rows = traj.rows()
+    v_N = np.array([np.asarray(T_NB(r[7], r[8])) @ r[4:7] for r in rows])
+    heading = np.unwrap(np.arctan2(v_N[:, 1], v_N[:, 0]))
+    return traj, rows, heading
+
+
+def test_ultrastar_flat_backhand_is_physical():
+    """design/aerodynamics.md, "Physical check": a flat right-hand backhand at 14 m/s."""
+    throw = fj.Throw(speed=14.0, launch_angle=0.1, nose=0.05, roll=0.0, spin=-60.0, height=1.0,
+                     phi_dot=2.0, theta_dot=2.0)  # fmt: skip
+    traj, rows, heading = _ultrastar_flight(throw)
+    t, phi, theta = rows[:, 0], rows[:, 7], rows[:, 8]
+    assert traj.status_name == "landed"
+    assert float(traj.t_final) > 1.5  # flies well over a second
+    assert np.max(np.abs(phi)) < 0.8 and np.max(np.abs(theta)) < 0.8  # never turns over
+    # Spin decays (slowly: ~1e-3 of its value in 2 s, the thesis' tiny C_Nr).
+    omega3 = rows[:, 10] * np.sin(theta) + rows[:, 12]
+    assert np.all(np.diff(np.abs(omega3)) < 0)
+    # The release wobble (|omega_inplane| = 2.8 rad/s) damps towards the slow
+    # precession rate: below half of it after 1.5 s.
+    w_inplane = np.hypot(rows[:, 10] * np.cos(theta), rows[:, 11])
+    assert np.max(w_inplane[t > 1.5]) < 0.5 * w_inplane[0]
+    # At low angle of attack the thesis' pitching moment is nose-down (C_M0 > -C_Ma
+    # alpha), which with clockwise spin banks the disc right; as alpha grows past
+    # alpha_trim = 0.19 rad late in the flight the moment turns nose-up and the bank
+    # comes back to the left: the fade.
+    i_max = int(np.argmax(phi))
+    assert t[i_max] < t[-1] - 0.3 and phi[-1] < phi[i_max] - 0.03
+
+
+def test_ultrastar_fades_left_at_the_end_of_a_nose_up_release():
+    # A floaty flat backhand, released nose-up (launch 0.2 rad, nose 0.2 rad): the
+    # angle of attack passes alpha_trim = 0.19 rad early, and the fade is clear.
+    throw = fj.Throw(speed=14.0, launch_angle=0.2, nose=0.2, roll=0.0, spin=-60.0, height=1.0)
+    traj, rows, heading = _ultrastar_flight(throw)
+    t = rows[:, 0]
+    rate = np.gradient(heading, t)
+    assert traj.status_name == "landed" and float(traj.t_final) > 2.0
+    assert np.min(rate[t < 1.0]) < -0.2  # an early drift right (rad/s) ...
+    # ... whose turn rate shrinks steadily and reverses to the left before landing.
+    i_rev = int(np.argmax(rate > 0))
+    assert rate[-1] > 0.5 and np.all(rate[i_rev:] > 0) and t[i_rev] < t[-1] - 0.5

@@ -1,0 +1,90 @@
+"""Throw <-> 12-state: exact round trip and the documented signs."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+from frisbee_jax.aerodynamics import aero_quantities
+from frisbee_jax.frames import T_NB
+
+
+def _random_throws(n, seed=1):
+    rng = np.random.default_rng(seed)
+    return [
+        fj.Throw(
+            speed=rng.uniform(3, 30),
+            launch_angle=rng.uniform(-0.6, 0.8),
+            heading=rng.uniform(-3, 3),
+            nose=rng.uniform(-0.5, 0.5),
+            roll=rng.uniform(-0.8, 0.8),
+            spin=rng.uniform(-120, 120),
+            height=rng.uniform(0.5, 2),
+            x=rng.normal(),
+            y=rng.normal(),
+            phi_dot=rng.normal(),
+            theta_dot=rng.normal(),
+            spin_angle=rng.uniform(-3, 3),
+        )  # fmt: skip
+        for _ in range(n)
+    ]
+
+
+def test_round_trip():
+    for throw in _random_throws(25):
+        back = fj.Throw.from_state(throw.to_state())
+        for name in fj.THROW_FIELDS:
+            # Exact up to a few ulps of trigonometry.
+            assert float(getattr(back, name)) == pytest.approx(
+                float(getattr(throw, name)), abs=1e-12
+            ), name
+        again = fj.Throw.from_state(back.to_state()).to_state()
+        np.testing.assert_allclose(again.to_array(), throw.to_state().to_array(), atol=1e-12)
+
+
+def test_state_to_throw_to_state_for_the_paper_flights():
+    for name in fj.FLIGHTS:
+        s = fj.paper_flight(name).state0
+        np.testing.assert_allclose(fj.Throw.from_state(s).to_state().to_array(), s.to_array(),
+                                   atol=1e-12)  # fmt: skip
+
+
+def _axis(state):
+    return np.asarray(T_NB(state.phi, state.theta))[:, 2]  # b3 in N
+
+
+def test_signs():
+    flat = fj.Throw(speed=10.0, launch_angle=0.2, nose=0.1, roll=0.0, spin=-60.0)
+    s = flat.to_state()
+    v_N = np.asarray(T_NB(s.phi, s.theta) @ jnp.stack([s.u, s.v, s.w]))
+    assert np.arctan2(v_N[2], np.hypot(v_N[0], v_N[1])) == pytest.approx(0.2)
+    assert float(aero_quantities(s.u, s.v, s.w).alpha) == pytest.approx(0.1)  # nose = alpha
+    # Nose-up release: theta < 0 tilts the leading edge up (conventions.md).
+    assert float(s.theta) == pytest.approx(-0.3)
+    # Spin < 0 is clockwise from above: omega3 < 0, a right-hand backhand.
+    assert float(s.phi_dot * jnp.sin(s.theta) + s.gamma_dot) == -60.0
+    # roll > 0: the right edge (towards -y for a throw along +x) goes down, so the
+    # disc axis tilts towards -y; that is phi > 0 in the 1-2-3 set.
+    anhyzer = fj.Throw(speed=10.0, launch_angle=0.0, nose=0.0, roll=0.3).to_state()
+    assert _axis(anhyzer)[1] == pytest.approx(-np.sin(0.3))
+    assert float(anhyzer.phi) == pytest.approx(0.3)
+    # heading > 0 turns the throw towards +y (the thrower's left).
+    left = fj.Throw(speed=10.0, launch_angle=0.0, nose=0.0, heading=0.5).to_state()
+    v_N = np.asarray(T_NB(left.phi, left.theta) @ jnp.stack([left.u, left.v, left.w]))
+    np.testing.assert_allclose(v_N, [10 * np.cos(0.5), 10 * np.sin(0.5), 0.0], atol=1e-12)
+
+
+def test_the_paper_throws_are_right_hand_backhands():
+    for name in fj.FLIGHTS:
+        throw = fj.Throw.from_state(fj.paper_flight(name).state0)
+        assert float(throw.spin) < 0
+
+
+def test_to_state_is_differentiable():
+    def landing_x(speed):
+        s = fj.Throw(speed=speed).to_state()
+        return fj.simulate(s, fj.disc_preset("ultrastar").coefficients, dt=None).y_final[0]
+
+    g = jax.grad(landing_x)(14.0)
+    assert np.isfinite(float(g)) and float(g) > 0  # faster releases go further here
