@@ -23,6 +23,10 @@ from .discs import disc_preset as disc_preset
 from .discs import load_coefficients as load_coefficients
 from .dynamics import EULER_MARGIN as EULER_MARGIN
 from .dynamics import vector_field as vector_field
+from .outcomes import OUTCOME_NAMES as OUTCOME_NAMES
+from .outcomes import Outcomes as Outcomes
+from .outcomes import flight_outcomes as flight_outcomes
+from .outcomes import outcomes as outcomes
 from .parameters import Disc as Disc
 from .parameters import Environment as Environment
 from .parameters import air_density as air_density
@@ -41,6 +45,8 @@ from .simulation import simulate as simulate
 from .simulation import status_name as status_name
 from .state import STATE_NAMES as STATE_NAMES
 from .state import State as State
+from .sweep import SweepResult as SweepResult
+from .sweep import sweep as sweep
 from .throw import THROW_FIELDS as THROW_FIELDS
 from .throw import Throw as Throw
 from .wind import ConstantWind as ConstantWind
@@ -63,10 +69,13 @@ __all__ = [
     "FLIGHTS",
     "GENERAL_COEFFICIENT_NAMES",
     "LogWind",
+    "OUTCOME_NAMES",
+    "Outcomes",
     "OPTIONS",
     "PaperFlight",
     "SPIN_SCALES",
     "STATE_NAMES",
+    "SweepResult",
     "STATUS_NAMES",
     "State",
     "THROW_FIELDS",
@@ -77,7 +86,9 @@ __all__ = [
     "coefficients_from_dict",
     "coefficients_to_json",
     "disc_preset",
+    "flight_outcomes",
     "load_coefficients",
+    "outcomes",
     "output_times",
     "paper_flight",
     "plot_flight",
@@ -86,5 +97,6 @@ __all__ = [
     "save_figure",
     "simulate",
     "status_name",
+    "sweep",
     "vector_field",
 ]

@@ -1,5 +1,5 @@
 """File input and output for the command line: atomic writes, CSV and JSON
-trajectories.
+trajectories, and the JSON form of the disc presets.
 
 Every file is written atomically: the content goes to a temporary file in the
 target directory, is flushed and fsynced, and then replaces the target with
@@ -22,6 +22,7 @@ from typing import IO
 
 import numpy as np
 
+from .discs import coefficients_to_json
 from .state import STATE_NAMES
 
 __all__ = [
@@ -31,6 +32,7 @@ __all__ = [
     "write_csv",
     "write_json",
     "trajectory_summary",
+    "presets_summary",
 ]
 
 CSV_HEADER: tuple[str, ...] = ("t", *STATE_NAMES)
@@ -132,4 +134,22 @@ def trajectory_summary(trajectory) -> dict:
         "landing": landing,
         "final_state": {name: _json_float(v) for name, v in zip(STATE_NAMES, y_final, strict=True)},
         "status": trajectory.status_name,
+    }
+
+
+def presets_summary(presets) -> dict:
+    """The JSON form of disc presets (:class:`DiscPreset`), keyed by name.
+
+    Returns:
+        ``{name: {"source": str, "notes": str, "coefficients": {...}}}`` where each
+        ``"coefficients"`` object is a complete coefficients file (the general set
+        with its options, :func:`coefficients_to_json`).
+    """
+    return {
+        p.name: {
+            "source": p.source,
+            "notes": p.notes,
+            "coefficients": coefficients_to_json(p.coefficients),
+        }
+        for p in presets
     }

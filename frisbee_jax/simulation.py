@@ -135,6 +135,7 @@ def _euler_margin(side):
 @eqx.filter_jit
 def _solve(y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, max_steps, root_tol):
     invalid = invalid_input_mask(y0, coefficients, disc, environment, t_end, ground)
+    invalid |= ~jnp.all(jnp.isfinite(ts))
     # An invalid throw is integrated from a harmless placeholder (so that nothing
     # non-finite enters the solver) and reported with the status invalid_input.
     placeholder = jnp.zeros_like(y0).at[2].set(1.0).at[3].set(1.0)
@@ -143,7 +144,10 @@ def _solve(y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, m
     disc = jax.tree.map(lambda x: safe(x, 1.0), disc)
     environment = jax.tree.map(lambda x: safe(x, 1.0), environment)
     coefficients = jax.tree.map(lambda x: safe(x, 0.0), coefficients)
-    t_end = safe(t_end, 1.0)
+    # A bad t_end is replaced too; the output times are kept inside [0, t_end] so
+    # that nothing inside the solve can raise for a bad throw.
+    t_end = jnp.where(jnp.isfinite(t_end) & (t_end > 0), t_end, 1.0)
+    ts = jnp.clip(jnp.where(jnp.isfinite(ts), ts, 0.0), 0.0, t_end)
 
     side = jnp.where(jnp.cos(y0[7]) >= 0, 1.0, -1.0).astype(y0.dtype)
     conds = (_ground, _euler_margin(side)) if ground else (_euler_margin(side),)

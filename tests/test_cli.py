@@ -2,7 +2,9 @@
 
 Most tests call ``main([...])`` in-process so that the compiled solver is reused:
 the runs share a handful of static configurations (bffl8 for 1 s without ground;
-10 s with ground; one tiny step budget), so the module needs about four compiles.
+10 s with ground; one tiny step budget; the ultrastar disc for 10 s with ground, in
+still air or constant wind and in a log-profile wind), so the module needs about
+six compiles.
 """
 
 import json
@@ -289,3 +291,209 @@ def test_console_entry_point_exit_code_and_one_line():
     assert proc.returncode == 2
     assert proc.stdout == ""
     assert_one_error_line(proc.stderr, "argument --dt: must be positive")
+
+
+# ---------------------------------------------------------------------------
+# Discs, throws, wind and air.  Every run below without --flight shares one static
+# configuration per wind type (10 s, dt 0.01, ground on, the ultrastar options):
+# two compiles, ConstantWind and LogWind.
+
+THROW_ARG = "speed=14,launch_angle=0.1,nose=0.05,spin=-60,height=1"
+THROW = fj.Throw(speed=14.0, launch_angle=0.1, nose=0.05, spin=-60.0, height=1.0)
+ULTRASTAR = fj.disc_preset("ultrastar")
+
+
+def run_json(tmp_path: Path, capsys, *args) -> tuple[dict, str]:
+    js = tmp_path / f"run{len(list(tmp_path.iterdir()))}.json"
+    assert main(["simulate", *args, "--json", str(js)]) == 0
+    out, err = capsys.readouterr()
+    assert err == ""
+    return json.loads(js.read_text()), out
+
+
+def api_landing(environment=None) -> dict:
+    """The landing of THROW with the ultrastar disc through the public API (the CLI's
+    defaults without --flight: 10 s, dt 0.01, ground on)."""
+    t = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, ULTRASTAR.disc, environment)
+    assert t.status_name == "landed"
+    return {"t": float(t.t_final), "x": float(t.y_final[0]), "y": float(t.y_final[1])}
+
+
+def test_throw_with_disc_preset_equals_the_api_and_is_the_default(tmp_path, capsys):
+    summary, out = run_json(tmp_path, capsys, "--disc", "ultrastar", "--throw", THROW_ARG)
+    assert summary["status"] == "landed" and summary["landed"] is True
+    # Exact: the same compiled solve of the same state (Throw.to_state) and disc.
+    assert summary["landing"] == api_landing()
+    assert out.startswith("throw from --throw; disc ultrastar; ground on; t_end 10 s")
+    assert "release      speed 14 m/s, launch_angle 0.1 rad" in out
+    assert re.search(r"^disc\s+ultrastar: Hummel \(2003\)", out, re.M), out
+    # omega3 = phi' sin(theta) + gamma' starts at the throw's spin; C_Nr > 0 slows it,
+    # by ~0.06 rad/s over this 2.2 s flight (|gamma_dot| alone grows: it is not omega3).
+    spin = re.search(r"spin rate omega3 -60 -> (-\d+\.\d+) rad/s", out)
+    assert spin and -60.0 < float(spin[1]) < -59.5, out
+    # Still air and Table 2 air: no wind, air or gravity lines.
+    assert not re.search(r"^(wind|air|gravity) ", out, re.M), out
+
+    # Without --flight the default disc is ultrastar, for --throw and for --state
+    # (previously the state got the bffl8 Table 1 row).
+    default, _ = run_json(tmp_path, capsys, "--throw", THROW_ARG)
+    assert default == summary
+    state = ",".join(repr(float(v)) for v in THROW.to_state().to_array())
+    from_state, out = run_json(tmp_path, capsys, "--state", state)
+    assert from_state == summary and "disc ultrastar" in out
+    # A paper row lands elsewhere, so the default really changed ("reconstructed"
+    # shares its compile with the ground test above; table1 would need another).
+    paper, _ = run_json(tmp_path, capsys, "--state", state, "--coefficients", "reconstructed")
+    assert abs(paper["landing"]["x"] - summary["landing"]["x"]) > 1.0
+
+
+def test_disc_file_equals_coefficients_file(tmp_path, capsys):
+    # The 8-key form; --flight bffl8 (1 s, no ground) reuses the paper tests' compile.
+    t1 = BFFL8.table1
+    file = tmp_path / "bffl8.json"
+    file.write_text(json.dumps({n: float(getattr(t1, n)) for n in fj.COEFFICIENT_NAMES}))
+    by_disc, out = run_json(tmp_path, capsys, "--flight", "bffl8", "--disc", str(file))
+    assert f"disc from {file}" in out
+    by_coefficients, _ = run_json(
+        tmp_path, capsys, "--flight", "bffl8", "--coefficients", str(file)
+    )
+    assert by_disc == by_coefficients
+    table1, _ = run_json(tmp_path, capsys, "--flight", "bffl8", "--disc", "paper-bffl8")
+    assert by_disc == table1
+
+
+def test_discs_json_round_trip_through_a_general_file(tmp_path, capsys):
+    registry_file = tmp_path / "discs" / "registry.json"
+    assert main(["discs", "--json", str(registry_file)]) == 0
+    out = capsys.readouterr().out
+    for name in fj.DISC_PRESETS:
+        assert re.search(rf"^{re.escape(name)}\b", out, re.M), name
+    registry = json.loads(registry_file.read_text())
+    assert list(registry) == list(fj.DISC_PRESETS)
+    for name, entry in registry.items():
+        assert list(entry) == ["source", "notes", "coefficients"]
+        preset = fj.disc_preset(name)
+        assert entry["source"] == preset.source and entry["notes"] == preset.notes
+        assert list(entry["coefficients"]) == [*fj.ALL_COEFFICIENT_NAMES, *fj.OPTIONS]
+        # json round-trips float64 exactly (repr), options included.
+        assert fj.coefficients_from_dict(entry["coefficients"]).as_dict() == (
+            preset.coefficients.as_dict()
+        )
+
+    file = tmp_path / "my-ultrastar.json"
+    file.write_text(json.dumps(registry["ultrastar"]["coefficients"]))
+    from_file, _ = run_json(tmp_path, capsys, "--disc", str(file), "--throw", THROW_ARG)
+    preset, _ = run_json(tmp_path, capsys, "--disc", "ultrastar", "--throw", THROW_ARG)
+    assert from_file == preset and preset["landing"] == api_landing()
+
+
+def test_wind_and_air_options_equal_the_api(tmp_path, capsys):
+    still, _ = run_json(tmp_path, capsys, "--throw", THROW_ARG)
+
+    headwind, out = run_json(tmp_path, capsys, "--throw", THROW_ARG, "--wind", "3,180")
+    assert headwind["landing"] == api_landing(fj.Environment(wind=fj.ConstantWind(3.0, np.pi)))
+    assert "wind         constant 3 m/s towards 180 deg from +x; headwind 3.00 m/s" in out
+    # A 3 m/s headwind over a ~2 s flight moves the landing by far more than the
+    # solver tolerance (1e-8); a physical change, not round-off.
+    assert abs(headwind["landing"]["x"] - still["landing"]["x"]) > 0.1
+
+    log, out = run_json(tmp_path, capsys, "--throw", THROW_ARG, "--wind", "5,90,log:10,0.03")
+    wind = fj.LogWind(ref_speed=5.0, ref_height=10.0, roughness=0.03, direction=np.pi / 2)
+    assert log["status"] == "landed"
+    assert log["landing"] == api_landing(fj.Environment(wind=wind))
+    assert "log profile 5 m/s at 10 m (roughness 0.03 m) towards 90 deg" in out
+    # Air blowing towards +y (the thrower's left) carries the disc towards +y.
+    assert log["landing"]["y"] > still["landing"]["y"] + 0.1
+
+    args = ["--throw", THROW_ARG, "--altitude", "1600", "--temperature", "25"]
+    thin, out = run_json(tmp_path, capsys, *args)
+    rho = fj.air_density(1600, 25)
+    assert 0.9 < rho < 1.0  # ~0.976 kg/m³ at 1600 m and 25 °C
+    assert thin["landing"] == api_landing(fj.Environment(air_density=rho))
+    assert f"rho = {rho:.4f} kg/m^3 (altitude 1600 m, 25 deg C" in out
+    assert thin["landing"] != still["landing"]
+
+    # The defaults are the paper's Table 2: giving them explicitly changes nothing.
+    explicit, out = run_json(
+        tmp_path, capsys, "--throw", THROW_ARG, "--air-density", "1.23", "--gravity", "9.7935"
+    )
+    assert explicit == still and "rho = 1.23 kg/m^3" in out
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (
+            ["--disc", "frisbee9"],
+            "argument --disc: unknown disc 'frisbee9'; expected one of "
+            + ", ".join(fj.DISC_PRESETS),
+        ),
+        (["--disc", "missing.json"], "cannot read coefficients file 'missing.json'"),
+        (
+            ["--disc", "ultrastar", "--coefficients", "table1"],
+            "argument --coefficients: not allowed with argument --disc",
+        ),
+        (["--throw", THROW_ARG, "--state", BFFL8_STATE_ARG], "not allowed with argument --throw"),
+        (["--throw", "spin=abc"], "argument --throw: spin: 'abc' is not a number"),
+        (["--throw", "spin=inf"], "argument --throw: spin: 'inf' is not a finite number"),
+        (["--throw", "foo=1"], "argument --throw: unknown key 'foo'; expected some of speed,"),
+        (["--throw", "speed14"], "argument --throw: 'speed14' is not KEY=VALUE"),
+        (["--throw", "spin=-60,spin=-50"], "argument --throw: spin is given twice"),
+        (["--wind", "3"], "argument --wind: expected SPEED,DIRECTION_DEG or"),
+        (["--wind", "nan,0"], "argument --wind: speed: 'nan' is not a finite number"),
+        (["--wind", "-3,0"], "argument --wind: speed must be >= 0, got '-3'"),
+        (["--wind", "3,0,log:10"], "argument --wind: expected SPEED,DIRECTION_DEG or"),
+        (
+            ["--wind", "3,0,log:0.01,0.03"],
+            "argument --wind: reference height 0.01 m must exceed the roughness 0.03 m",
+        ),
+        (["--wind", "3,0,log:10,0"], "argument --wind: roughness must be positive"),
+        (["--air-density", "-1"], "argument --air-density: must be positive, got '-1'"),
+        (
+            ["--air-density", "1.2", "--altitude", "100"],
+            "argument --altitude: not allowed with argument --air-density",
+        ),
+        (["--altitude", "20000"], "argument --altitude: altitude = 20000.0 m is outside"),
+        (["--temperature", "-300"], "argument --temperature: temperature = -300.0"),
+        (["--gravity", "0"], "argument --gravity: must be positive, got '0'"),
+    ],
+)
+def test_bad_disc_throw_wind_and_air_give_one_line_and_exit_2(tmp_path, capsys, args, fragment):
+    csv = tmp_path / "never.csv"
+    assert main(["simulate", *args, "--csv", str(csv)]) == 2
+    out, err = capsys.readouterr()
+    assert_one_error_line(err, fragment)
+    assert out == "" and not csv.exists()
+
+
+def test_discs_help_documents_every_coefficient_and_the_file_format(capsys):
+    assert main(["discs", "--help"]) == 0
+    text = capsys.readouterr().out
+    for name in fj.ALL_COEFFICIENT_NAMES:
+        assert re.search(rf"^  {name}\s+\S.*\[", text, re.M), name  # name, meaning, [unit]
+    for name, values in fj.OPTIONS.items():
+        assert re.search(rf"^  {name}\s+{re.escape(' | '.join(values))}", text, re.M), name
+    flat = " ".join(text.split())
+    assert "exactly the paper's eight keys " + " ".join(fj.COEFFICIENT_NAMES) in flat
+    assert "the full general set" in flat
+
+    assert main(["simulate", "--help"]) == 0
+    flat = " ".join(capsys.readouterr().out.split())
+    assert "roll > 0 = right edge down" in flat and "roll < 0 is hyzer" in flat
+    assert "spin < 0 = clockwise seen from above (a right-hand backhand)" in flat
+    assert "0 = tailwind, 180 = headwind, 90 = blowing to the thrower's left" in flat
+    assert "default ultrastar without --flight" in flat and "Angles are in radians" in flat
+
+
+def test_defaults_are_exact_without_x64_at_import():
+    # The console script imports the CLI before main() switches on float64; defaults
+    # taken from Module instances made at import would then be float32 (1.2300000190...).
+    code = (
+        "import frisbee_jax.cli as c; "
+        "print(repr(c.DEFAULT_AIR_DENSITY), repr(c.DEFAULT_GRAVITY), "
+        "repr(c._THROW_DEFAULTS['launch_angle']), repr(c._THROW_DEFAULTS['nose']))"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert proc.stdout.split() == ["1.23", "9.7935", "0.1", "0.05"]

@@ -84,7 +84,8 @@ def test_the_paper_throws_are_right_hand_backhands():
 def test_to_state_is_differentiable():
     def landing_x(speed):
         s = fj.Throw(speed=speed).to_state()
-        return fj.simulate(s, fj.disc_preset("ultrastar").coefficients, dt=None).y_final[0]
+        c = fj.disc_preset("ultrastar").coefficients
+        return fj.simulate(s, c, dt=None, rtol=1e-11, atol=1e-11).y_final[0]
 
     g = jax.grad(landing_x)(14.0)
     assert np.isfinite(float(g)) and float(g) > 0  # faster releases go further here

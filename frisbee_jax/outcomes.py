@@ -1,0 +1,205 @@
+"""Flight outcomes as differentiable functions of the release and the model.
+
+Every outcome is computed from a :class:`~frisbee_jax.Trajectory` whose end is
+the exact, root-found landing, so derivatives include the change of the landing
+time (diffrax differentiates through the event's root find).
+
+Definitions (positions in N, z up; the release is at t = 0):
+
+* ``t_land`` — time of landing [s] (``t_final``: ``t_end`` if it did not land);
+* ``x_land``, ``y_land`` — landing point [m];
+* ``range`` — horizontal distance from the release point to the landing point [m];
+* ``max_height`` — highest z of the centre of mass [m], from a cubic Hermite
+  interpolant of z and z' between output times (error O(dt⁴), below 1e-8 m at
+  the default dt = 0.02 s);
+* ``lateral`` — signed horizontal distance of the landing point from the line of
+  the release's horizontal velocity, positive to the left (+y for a throw along
+  +x) [m];
+* ``heading_change`` — change of the heading of the horizontal velocity from
+  release to landing, positive counter-clockwise seen from above (a left turn)
+  [rad]; accumulated over the output grid, so turns beyond ±π are counted;
+* ``time_aloft`` — time in the air [s] (equal to ``t_land``, as the release is at t = 0).
+
+A throw that has not landed by ``t_end`` keeps finite outcomes evaluated at
+``t_end`` and the status ``reached_t_end``; a failed solve keeps its failure
+status.  Never mix them with landed throws: check :attr:`Outcomes.landed`.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+from jaxtyping import Array, Bool, Float, Int
+
+from .frames import T_NB
+from .simulation import LANDED, REACHED_T_END, Trajectory, simulate, status_name
+from .state import State
+
+__all__ = ["Outcomes", "OUTCOME_NAMES", "flight_outcomes", "outcomes"]
+
+OUTCOME_NAMES: tuple[str, ...] = (
+    "t_land", "x_land", "y_land", "range", "max_height", "lateral", "heading_change", "time_aloft",
+)  # fmt: skip
+"""The outcome fields of :class:`Outcomes`, in order."""
+
+
+class Outcomes(eqx.Module):
+    """Outcomes of one flight (see the module docstring for definitions and units).
+
+    Attributes:
+        t_land, x_land, y_land, range, max_height, lateral, heading_change,
+        time_aloft: the outcomes [s, m, m, m, m, m, rad, s].
+        status: the solver status (index into ``STATUS_NAMES``).
+    """
+
+    t_land: Float[Array, ""]
+    x_land: Float[Array, ""]
+    y_land: Float[Array, ""]
+    range: Float[Array, ""]
+    max_height: Float[Array, ""]
+    lateral: Float[Array, ""]
+    heading_change: Float[Array, ""]
+    time_aloft: Float[Array, ""]
+    status: Int[Array, ""]
+
+    @property
+    def landed(self) -> Bool[Array, ""]:
+        """True where the disc reached the ground."""
+        return self.status == LANDED
+
+    @property
+    def status_label(self) -> str:
+        """``"landed"``, ``"not_landed"`` or the solver's failure reason (unbatched)."""
+        return outcome_status_label(self.status)
+
+    def as_dict(self) -> dict[str, float]:
+        """The outcomes as ``{name: float}`` (unbatched, concrete values only)."""
+        return {n: float(getattr(self, n)) for n in OUTCOME_NAMES}
+
+
+def outcome_status_label(code) -> str:
+    """``"landed"``, ``"not_landed"`` (reached ``t_end`` in the air) or the failure name."""
+    code = int(code)
+    return "not_landed" if code == REACHED_T_END else status_name(code)
+
+
+def _safe_norm(x, y):
+    r2 = x * x + y * y
+    ok = r2 > 0
+    return jnp.where(ok, jnp.sqrt(jnp.where(ok, r2, 1.0)), 0.0)
+
+
+def _inertial_velocity(ys):
+    return jax.vmap(lambda y: T_NB(y[6], y[7]) @ y[3:6])(ys)
+
+
+def _hermite_max(t0, t1, z0, z1, m0, m1):
+    """Maximum over [t0, t1] of the cubic Hermite interpolant of (z, z')."""
+    h = t1 - t0
+    d = z0 - z1
+    # p(s) = a s³ + b s² + c s + z0 on s ∈ [0, 1]; p'(s) = 3a s² + 2b s + c.
+    a = 2 * d + h * (m0 + m1)
+    b = -3 * d - h * (2 * m0 + m1)
+    c = h * m0
+    A, B = 3 * a, 2 * b
+    disc = B * B - 4 * A * c
+    sq = jnp.sqrt(jnp.where(disc > 0, disc, 0.0))
+    quad = jnp.abs(A) > 1e-12 * (jnp.abs(B) + jnp.abs(c) + 1e-300)
+    A_safe = jnp.where(quad, A, 1.0)
+    B_safe = jnp.where(jnp.abs(B) > 0, B, 1.0)
+    roots = jnp.stack(
+        [
+            jnp.where(quad, (-B + sq) / (2 * A_safe), -c / B_safe),
+            jnp.where(quad, (-B - sq) / (2 * A_safe), -c / B_safe),
+        ]
+    )
+    ok = (roots > 0) & (roots < 1) & ((disc >= 0) | ~quad) & (h > 0)
+    s = jnp.where(ok, roots, 0.0)
+    p = ((a * s + b) * s + c) * s + z0
+    candidates = jnp.concatenate([jnp.stack([z0, z1]), jnp.where(ok, p, -jnp.inf)])
+    return jnp.max(candidates)
+
+
+def flight_outcomes(trajectory: Trajectory, state0: State | Float[Array, "12"]) -> Outcomes:
+    """The outcomes of one solved flight.
+
+    Args:
+        trajectory: the result of :func:`~frisbee_jax.simulate` from ``state0``,
+            with an output grid (``dt`` not ``None``) for ``max_height`` and
+            ``heading_change``.
+        state0: the release state.
+
+    Returns:
+        :class:`Outcomes`; differentiable with respect to everything the
+        trajectory depends on.
+    """
+    y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
+    t_final, y_final = trajectory.t_final, trajectory.y_final
+    # The grid up to the end of the flight, then the final (landing) row; rows past
+    # the end are replaced by the final row, giving zero-length intervals.
+    valid = jnp.isfinite(trajectory.ts) & (trajectory.ts <= t_final)
+    ts = jnp.concatenate([jnp.where(valid, trajectory.ts, t_final), t_final[None]])
+    ys = jnp.concatenate([jnp.where(valid[:, None], trajectory.ys, y_final), y_final[None]])
+    vN = _inertial_velocity(ys)
+
+    z, vz = ys[:, 2], vN[:, 2]
+    seg_max = jax.vmap(_hermite_max)(ts[:-1], ts[1:], z[:-1], z[1:], vz[:-1], vz[1:])
+    max_height = jnp.maximum(jnp.max(seg_max), jnp.max(z))
+
+    # Heading of the horizontal velocity, accumulated over the grid.
+    vx, vy = vN[:, 0], vN[:, 1]
+    cross = vx[:-1] * vy[1:] - vy[:-1] * vx[1:]
+    dot = vx[:-1] * vx[1:] + vy[:-1] * vy[1:]
+    moved = (cross != 0) | (dot != 0)
+    dpsi = jnp.where(
+        moved,
+        jnp.arctan2(jnp.where(moved, cross, 0.0), jnp.where(moved, dot, 1.0)),
+        0.0,
+    )
+    heading_change = jnp.sum(dpsi)
+
+    dx, dy = y_final[0] - y0[0], y_final[1] - y0[1]
+    v0 = T_NB(y0[6], y0[7]) @ y0[3:6]
+    h0 = _safe_norm(v0[0], v0[1])
+    h0_safe = jnp.where(h0 > 0, h0, 1.0)
+    lateral = jnp.where(h0 > 0, (v0[0] * dy - v0[1] * dx) / h0_safe, 0.0)
+    return Outcomes(
+        t_land=t_final,
+        x_land=y_final[0],
+        y_land=y_final[1],
+        range=_safe_norm(dx, dy),
+        max_height=max_height,
+        lateral=lateral,
+        heading_change=heading_change,
+        time_aloft=t_final,
+        status=trajectory.status,
+    )
+
+
+def outcomes(
+    state0,
+    coefficients,
+    disc=None,
+    environment=None,
+    *,
+    dt: float = 0.02,
+    t_end: float = 30.0,
+    rtol: float = 1e-8,
+    atol: float = 1e-8,
+    max_steps: int = 10_000,
+) -> Outcomes:
+    """Simulates a throw to the ground and returns its :class:`Outcomes`.
+
+    Args:
+        state0: release state (:class:`State`, :class:`~frisbee_jax.Throw` or 12-vector).
+        coefficients, disc, environment: as for :func:`~frisbee_jax.simulate`.
+        dt: output grid spacing for ``max_height`` and ``heading_change`` [s].
+        t_end: latest time [s]; a throw still in the air then is ``not_landed``.
+        rtol, atol, max_steps: solver settings.
+    """
+    if hasattr(state0, "to_state"):
+        state0 = state0.to_state()
+    traj = simulate(
+        state0, coefficients, disc, environment,
+        t_end=t_end, dt=dt, ground=True, rtol=rtol, atol=atol, max_steps=max_steps,
+    )  # fmt: skip
+    return flight_outcomes(traj, state0)

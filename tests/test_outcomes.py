@@ -1,0 +1,106 @@
+"""Outcomes: definitions, and every gradient against central finite differences."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+
+ULTRASTAR = fj.disc_preset("ultrastar")
+THROW = fj.Throw(speed=14.0, launch_angle=0.1, nose=0.05, roll=-0.1, spin=-60.0, height=1.0)
+TIGHT = dict(rtol=1e-12, atol=1e-12, dt=0.02, t_end=10.0)
+
+
+def test_outcome_definitions():
+    o = fj.outcomes(THROW, ULTRASTAR.coefficients, rtol=1e-10, atol=1e-10)
+    traj = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, dt=0.02, rtol=1e-10, atol=1e-10)
+    rows = traj.rows()
+    assert o.status_label == "landed" and bool(o.landed)
+    assert float(o.t_land) == float(traj.t_final) == float(o.time_aloft)
+    assert float(o.x_land) == pytest.approx(rows[-1, 1], abs=1e-9)
+    assert float(o.range) == pytest.approx(np.hypot(rows[-1, 1], rows[-1, 2]), abs=1e-9)
+    # The Hermite-refined maximum on the 20 ms grid vs a 0.1 ms grid around the top
+    # (which itself misses the top by at most g dt^2 / 8 ~ 1e-8 m).
+    t_top = rows[np.argmax(rows[:, 3]), 0]
+    fine = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, t_end=t_top + 0.03,
+                       ts=jnp.linspace(t_top - 0.03, t_top + 0.03, 601), rtol=1e-10,
+                       atol=1e-10)  # fmt: skip
+    z_top = float(np.max(np.asarray(fine.ys[:, 2])))
+    assert float(o.max_height) == pytest.approx(z_top, abs=1e-7)
+    assert float(o.max_height) > rows[:, 3].max()  # strictly above the coarse grid's best
+    # Release along +x: the lateral deviation is the landing y.
+    assert float(o.lateral) == pytest.approx(rows[-1, 2], abs=1e-9)
+    v_end = rows[-1]
+    from frisbee_jax.frames import T_NB
+
+    vN = np.asarray(T_NB(v_end[7], v_end[8])) @ v_end[4:7]
+    assert float(o.heading_change) == pytest.approx(np.arctan2(vN[1], vN[0]), abs=1e-9)
+
+
+def test_heading_change_counts_full_turns():
+    # A tight, slow spiral: pure lift towards the centre would be needed; instead,
+    # check the accumulation on a synthetic trajectory turning 1.5 revolutions.
+    n = 200
+    t = np.linspace(0, 1, n)
+    ang = 3 * np.pi * t
+    ys = np.zeros((n, 12))
+    ys[:, 3], ys[:, 4], ys[:, 2] = np.cos(ang), np.sin(ang), 1.0 - t  # B = N at phi = theta = 0
+    traj = fj.Trajectory(
+        ts=jnp.asarray(t), ys=jnp.asarray(ys), t_final=jnp.asarray(1.0),
+        y_final=jnp.asarray(ys[-1]), landed=jnp.asarray(True), status=jnp.asarray(1),
+        n_steps=jnp.asarray(1),
+    )  # fmt: skip
+    o = fj.flight_outcomes(traj, jnp.asarray(ys[0]))
+    assert float(o.heading_change) == pytest.approx(3 * np.pi, rel=1e-12)
+
+
+def _parameters():
+    """The flat parameter vector: 12 initial states, 11 coefficients, 2 wind values."""
+    s = THROW.to_state().to_array()
+    c = jnp.stack([getattr(ULTRASTAR.coefficients, n) for n in fj.ALL_COEFFICIENT_NAMES])
+    return jnp.concatenate([s, c, jnp.array([2.0, 2.5])])  # wind speed [m/s], direction [rad]
+
+
+def _all_outcomes(p):
+    c = fj.Coefficients(*p[12:23], **ULTRASTAR.coefficients.options())
+    env = fj.Environment(wind=fj.LogWind(ref_speed=p[23], direction=p[24]))
+    o = fj.outcomes(p[:12], c, ULTRASTAR.disc, env, **TIGHT)
+    return jnp.stack([getattr(o, n) for n in fj.OUTCOME_NAMES])
+
+
+@pytest.mark.slow
+def test_every_outcome_gradient_matches_finite_differences():
+    p = _parameters()
+    J = np.asarray(jax.jacrev(_all_outcomes)(p))
+    f = jax.jit(_all_outcomes)
+    names = list(fj.STATE_NAMES) + list(fj.ALL_COEFFICIENT_NAMES) + ["wind_speed", "wind_dir"]
+    for k, name in enumerate(names):
+        # Step: relative 1e-5 (absolute for parameters near zero, scaled to their
+        # effect); with 1e-12 solves, the truncation error ~h^2 and the noise
+        # ~1e-12/h are both below 1e-7 of the derivative.
+        scale = max(abs(float(p[k])), {"C_Nr": 1e-5, "C_Rg": 1e-3}.get(name, 1e-2))
+        h = 1e-5 * scale
+        fd = (np.asarray(f(p.at[k].add(h))) - np.asarray(f(p.at[k].add(-h)))) / (2 * h)
+        for i, outcome in enumerate(fj.OUTCOME_NAMES):
+            # Relative 1e-5, with an absolute floor for derivatives that vanish.
+            floor = 1e-6 * max(1.0, np.max(np.abs(J[i])) * scale) / scale
+            assert abs(J[i, k] - fd[i]) <= 1e-5 * abs(fd[i]) + floor, (
+                outcome,
+                name,
+                J[i, k],
+                fd[i],
+            )
+
+
+@pytest.mark.parametrize(
+    "name, y0",
+    [
+        ("zero in-plane speed", jnp.zeros(12).at[2].set(1.5).at[5].set(-2.0).at[11].set(-40.0)),
+        ("zero spin", THROW.to_state().to_array().at[11].set(0.0)),
+        ("grazing landing", THROW.to_state().to_array().at[2].set(0.05).at[5].set(0.0)),
+    ],
+)
+def test_no_nan_gradients_at_edges(name, y0):
+    g = jax.grad(lambda y: fj.outcomes(y, ULTRASTAR.coefficients, dt=0.05).range)(y0)
+    assert np.all(np.isfinite(np.asarray(g))), name

@@ -1,0 +1,137 @@
+"""Sweeps: equal to single solves, per-throw status, sharding, no recompilation."""
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+
+sweep_mod = sys.modules["frisbee_jax.sweep"]
+ULTRASTAR = fj.disc_preset("ultrastar")
+SETTINGS = dict(dt=0.05, t_end=3.0, rtol=1e-6, atol=1e-6, max_steps=800)
+
+
+def _throws(n, seed=0):
+    rng = np.random.default_rng(seed)
+    f = {name: np.zeros(n) for name in fj.THROW_FIELDS}
+    f["speed"] = rng.uniform(10, 16, n)
+    f["launch_angle"] = rng.uniform(0.0, 0.2, n)
+    f["nose"] = rng.uniform(0.0, 0.1, n)
+    f["spin"] = rng.uniform(-80, -50, n)
+    f["height"] = rng.uniform(0.8, 1.5, n)
+    return f
+
+
+def _batch(fields):
+    return fj.Throw(**{k: jnp.asarray(v) for k, v in fields.items()})
+
+
+def test_sweep_equals_single_solves_and_marks_each_status(capsys):
+    f = _throws(7)
+    f["height"][2] = 300.0  # still in the air at t_end: not_landed
+    f["theta_dot"][4] = f["phi_dot"][4] = 60.0  # violent wobble: needs > 800 steps
+    f["speed"][5] = np.nan  # invalid input
+    result = fj.sweep(_batch(f), ULTRASTAR.coefficients, chunk_size=4, **SETTINGS)
+    labels = result.labels
+    assert labels[2] == "not_landed"
+    assert labels[4] == "max_steps_reached"
+    assert labels[5] == "invalid_input"
+    assert [labels[i] for i in (0, 1, 3, 6)] == ["landed"] * 4
+    assert list(result.landed) == [lab == "landed" for lab in labels]
+    assert result.n_chunks == 2 and result.chunk_size == 4 and len(result) == 7
+    for i in (0, 2, 6):
+        throw = fj.Throw(**{k: float(v[i]) for k, v in f.items()})
+        single = fj.outcomes(throw, ULTRASTAR.coefficients, **SETTINGS)
+        for name in fj.OUTCOME_NAMES:
+            # vmap runs the same per-throw arithmetic: equal to round-off.
+            assert result.outcomes[name][i] == pytest.approx(float(getattr(single, name)),
+                                                             rel=1e-9, abs=1e-9)  # fmt: skip
+    err = capsys.readouterr().err
+    assert "chunk 2/2" in err and "7/7 throws" in err
+
+
+def test_no_recompilation_across_chunks_and_calls(monkeypatch):
+    traces = []
+    original = sweep_mod.flight_outcomes
+
+    def counting(*args):
+        traces.append(1)  # runs once per trace, i.e. per compilation
+        return original(*args)
+
+    monkeypatch.setattr(sweep_mod, "flight_outcomes", counting)
+    sweep_mod._chunk_function.cache_clear()
+    fj.sweep(_batch(_throws(10, seed=3)), ULTRASTAR.coefficients, chunk_size=4, progress=False,
+             **SETTINGS)  # fmt: skip
+    assert len(traces) == 1  # 3 chunks (the last padded), one compilation
+    fj.sweep(_batch(_throws(6, seed=4)), ULTRASTAR.coefficients, chunk_size=4, progress=False,
+             **SETTINGS)  # fmt: skip
+    assert len(traces) == 1  # another batch with the same chunk shape
+
+
+def test_batched_coefficients():
+    # Sweep a coefficient instead of the release: shared throw, batched C_M0.
+    c = ULTRASTAR.coefficients
+    values = jnp.array([0.0, 0.04, 0.0821])
+    batched = fj.Coefficients(
+        **{n: (values if n == "C_M0" else jnp.full(3, getattr(c, n))) for n in fj.ALL_COEFFICIENT_NAMES},
+        **c.options(),
+    )  # fmt: skip
+    throw = fj.Throw()
+    result = fj.sweep(throw, batched, progress=False, **SETTINGS)
+    single = fj.outcomes(throw, c, **SETTINGS)
+    assert result.outcomes["y_land"][2] == pytest.approx(float(single.y_land), rel=1e-9)
+    # A stronger nose-down moment banks this right-hand backhand further right.
+    assert np.all(np.diff(result.outcomes["y_land"]) < 0)
+
+
+def test_errors():
+    with pytest.raises(ValueError, match="nothing to sweep"):
+        fj.sweep(fj.Throw(), ULTRASTAR.coefficients)
+    f = _throws(3)
+    bad = fj.Throw(**{k: jnp.asarray(v if k != "speed" else v[:2]) for k, v in f.items()})
+    with pytest.raises(ValueError, match="disagree in length: \\[2, 3\\]"):
+        fj.sweep(bad, ULTRASTAR.coefficients)
+
+
+SHARDED_SCRIPT = textwrap.dedent(
+    """
+    import json, sys
+    import jax
+    jax.config.update("jax_enable_x64", True)
+    import numpy as np
+    import frisbee_jax as fj
+    sys.path.insert(0, {root!r})
+    from tests.test_sweep import SETTINGS, _batch, _throws
+    assert len(jax.devices()) == 2, jax.devices()
+    c = fj.disc_preset("ultrastar").coefficients
+    batch = _batch(_throws(9, seed=7))
+    two = fj.sweep(batch, c, chunk_size=4, progress=False, **SETTINGS)
+    one = fj.sweep(batch, c, chunk_size=4, progress=False, devices=jax.devices()[:1], **SETTINGS)
+    print(json.dumps({{"n_devices": [two.n_devices, one.n_devices],
+                      "two": two.outcomes["range"].tolist(), "one": one.outcomes["range"].tolist(),
+                      "status": [two.status.tolist(), one.status.tolist()]}}))
+    """
+)
+
+
+@pytest.mark.slow
+def test_sharded_equals_unsharded():
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    env = {**os.environ, "XLA_FLAGS": "--xla_force_host_platform_device_count=2",
+           "JAX_PLATFORMS": "cpu"}  # fmt: skip
+    out = subprocess.run(
+        [sys.executable, "-c", SHARDED_SCRIPT.format(root=root)],
+        capture_output=True, text=True, env=env, cwd=root, timeout=600,
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-3000:]
+    data = json.loads(out.stdout.strip().splitlines()[-1])
+    assert data["n_devices"] == [2, 1]
+    assert data["status"][0] == data["status"][1]
+    # Each lane's arithmetic does not depend on how the batch is laid out.
+    np.testing.assert_allclose(data["two"], data["one"], rtol=1e-12, atol=1e-12)
