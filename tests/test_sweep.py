@@ -78,10 +78,8 @@ def test_batched_coefficients():
     # Sweep a coefficient instead of the release: shared throw, batched C_M0.
     c = ULTRASTAR.coefficients
     values = jnp.array([0.0, 0.04, 0.0821])
-    batched = fj.Coefficients(
-        **{n: (values if n == "C_M0" else jnp.full(3, getattr(c, n))) for n in fj.ALL_COEFFICIENT_NAMES},
-        **c.options(),
-    )  # fmt: skip
+    fields = {n: jnp.full(3, getattr(c, n)) for n in fj.ALL_COEFFICIENT_NAMES}
+    batched = fj.Coefficients(**{**fields, "C_M0": values}, **c.options())
     throw = fj.Throw()
     result = fj.sweep(throw, batched, progress=False, **SETTINGS)
     single = fj.outcomes(throw, c, **SETTINGS)
