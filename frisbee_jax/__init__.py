@@ -38,6 +38,9 @@ from .presets import COEFFICIENT_SETS as COEFFICIENT_SETS
 from .presets import FLIGHTS as FLIGHTS
 from .presets import PaperFlight as PaperFlight
 from .presets import paper_flight as paper_flight
+from .sensitivity import OUTCOME_ALIASES as OUTCOME_ALIASES
+from .sensitivity import Sensitivity as Sensitivity
+from .sensitivity import sensitivity as sensitivity
 from .simulation import STATUS_NAMES as STATUS_NAMES
 from .simulation import Trajectory as Trajectory
 from .simulation import output_times as output_times
@@ -69,12 +72,14 @@ __all__ = [
     "FLIGHTS",
     "GENERAL_COEFFICIENT_NAMES",
     "LogWind",
+    "OUTCOME_ALIASES",
     "OUTCOME_NAMES",
     "Outcomes",
     "OPTIONS",
     "PaperFlight",
     "SPIN_SCALES",
     "STATE_NAMES",
+    "Sensitivity",
     "SweepResult",
     "STATUS_NAMES",
     "State",
@@ -95,6 +100,7 @@ __all__ = [
     "plot_path",
     "plot_states",
     "save_figure",
+    "sensitivity",
     "simulate",
     "status_name",
     "sweep",

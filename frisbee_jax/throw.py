@@ -6,7 +6,8 @@ Angles (see the figure in ``design/throw.md``):
 * ``heading`` — azimuth of the release velocity, from +x towards +y (to the
   thrower's left), counter-clockwise seen from above [rad];
 * ``nose`` — the angle of attack at release [rad]: the disc plane is pitched
-  nose-up by ``nose`` relative to the velocity, so α(0) = ``nose`` exactly;
+  nose-up by ``nose`` relative to the velocity, so α(0) = ``nose`` exactly in
+  still air (in wind, α is that of the air-relative velocity);
 * ``roll`` — bank of the disc about the velocity direction [rad]; **positive rolls
   the right edge down** (seen by the thrower).  For a right-hand backhand (RHBH)
   throw, roll < 0 is *hyzer* (left/outside edge down) and roll > 0 is *anhyzer*;

@@ -1,0 +1,128 @@
+"""Sensitivity of a flight outcome to the release and to every coefficient.
+
+The paper remarks that flights "are very sensitive to the aerodynamic
+coefficients"; :func:`sensitivity` makes that quantitative with one reverse-mode
+gradient through the solve (including the moving landing time): the derivative
+of an outcome f with respect to each initial-state component and each
+coefficient, and optionally the elasticities ``∂ log f / ∂ log p = (p / f) ∂f/∂p``
+(the relative change of f per relative change of p; undefined, reported as
+``None``, where p = 0 or f = 0).
+"""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from .aerodynamics import ALL_COEFFICIENT_NAMES, Coefficients
+from .outcomes import OUTCOME_NAMES, outcome_status_label, outcomes
+from .state import STATE_NAMES, State
+
+__all__ = ["sensitivity", "Sensitivity", "OUTCOME_ALIASES", "resolve_outcome"]
+
+OUTCOME_ALIASES: dict[str, str] = {
+    "landing_x": "x_land",
+    "landing_y": "y_land",
+    "flight_time": "t_land",
+}
+"""Command-line names of outcomes and the :data:`OUTCOME_NAMES` they stand for."""
+
+
+def resolve_outcome(name: str) -> str:
+    """The outcome field for ``name`` (an alias or an outcome name).
+
+    Raises:
+        ValueError: for an unknown name.
+    """
+    name = OUTCOME_ALIASES.get(name, name)
+    if name not in OUTCOME_NAMES:
+        known = ", ".join([*OUTCOME_ALIASES, *OUTCOME_NAMES])
+        raise ValueError(f"unknown outcome {name!r}; expected one of {known}")
+    return name
+
+
+@dataclasses.dataclass(frozen=True)
+class Sensitivity:
+    """An outcome and its derivatives.
+
+    Attributes:
+        outcome: the outcome's name.
+        value: its value (SI units, see ``outcomes.py``).
+        state: ``{state name: ∂f/∂(initial state component)}``.
+        coefficients: ``{coefficient name: ∂f/∂coefficient}``.
+        status: ``"landed"``, ``"not_landed"`` or the solver's failure reason.
+        relative: whether ``state`` and ``coefficients`` hold elasticities
+            (``None`` where undefined) instead of derivatives.
+    """
+
+    outcome: str
+    value: float
+    state: dict[str, float | None]
+    coefficients: dict[str, float | None]
+    status: str
+    relative: bool = False
+
+    def as_json(self) -> dict:
+        """``{"outcome", "value", "gradient": {"state", "coefficients"}}`` (plus status)."""
+        return {
+            "outcome": self.outcome,
+            "value": self.value,
+            "gradient": {"state": self.state, "coefficients": self.coefficients},
+            "status": self.status,
+            "relative": self.relative,
+        }
+
+
+def sensitivity(
+    outcome: str,
+    state0,
+    coefficients: Coefficients,
+    disc=None,
+    environment=None,
+    *,
+    relative: bool = False,
+    **settings,
+) -> Sensitivity:
+    """The value of ``outcome`` and its gradient w.r.t. the release and the coefficients.
+
+    Args:
+        outcome: an outcome name (``OUTCOME_NAMES``) or alias (``OUTCOME_ALIASES``).
+        state0: release (:class:`State`, :class:`~frisbee_jax.Throw` or 12-vector).
+        coefficients, disc, environment: the model, as for ``simulate``.
+        relative: return elasticities instead of derivatives.
+        **settings: passed to :func:`~frisbee_jax.outcomes` (``dt``, ``t_end``,
+            ``rtol``, ``atol``, ``max_steps``).
+
+    Raises:
+        ValueError: for an unknown outcome.
+    """
+    field = resolve_outcome(outcome)
+    if hasattr(state0, "to_state"):
+        state0 = state0.to_state()
+    y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
+    c0 = jnp.stack([getattr(coefficients, n) for n in ALL_COEFFICIENT_NAMES]).astype(y0.dtype)
+    options = coefficients.options()
+
+    def f(y, c):
+        o = outcomes(y, Coefficients(*c, **options), disc, environment, **settings)
+        return getattr(o, field), o.status
+
+    (value, status), (g_state, g_coef) = jax.value_and_grad(f, argnums=(0, 1), has_aux=True)(y0, c0)
+    value = float(value)
+
+    def scale(g, p):
+        g, p = float(g), float(p)
+        if not relative:
+            return g
+        return None if (p == 0 or value == 0) else g * p / value
+
+    return Sensitivity(
+        outcome=field,
+        value=value,
+        state={n: scale(g, p) for n, g, p in zip(STATE_NAMES, g_state, y0, strict=True)},
+        coefficients={
+            n: scale(g, p) for n, g, p in zip(ALL_COEFFICIENT_NAMES, g_coef, c0, strict=True)
+        },
+        status=outcome_status_label(status),
+        relative=relative,
+    )
