@@ -14,6 +14,10 @@ from .aerodynamics import OPTIONS as OPTIONS
 from .aerodynamics import SPIN_SCALES as SPIN_SCALES
 from .aerodynamics import Coefficients as Coefficients
 from .aerodynamics import aero_forces_moments as aero_forces_moments
+from .design import DEFAULT_BOUNDS as DEFAULT_BOUNDS
+from .design import DESIGN_FIELDS as DESIGN_FIELDS
+from .design import DesignResult as DesignResult
+from .design import design_throw as design_throw
 from .discs import DEFAULT_DISC as DEFAULT_DISC
 from .discs import DISC_PRESETS as DISC_PRESETS
 from .discs import DiscPreset as DiscPreset
@@ -23,6 +27,13 @@ from .discs import disc_preset as disc_preset
 from .discs import load_coefficients as load_coefficients
 from .dynamics import EULER_MARGIN as EULER_MARGIN
 from .dynamics import vector_field as vector_field
+from .objectives import Combined as Combined
+from .objectives import Constraint as Constraint
+from .objectives import Curve as Curve
+from .objectives import Hover as Hover
+from .objectives import Objective as Objective
+from .objectives import Range as Range
+from .objectives import Target as Target
 from .outcomes import OUTCOME_NAMES as OUTCOME_NAMES
 from .outcomes import Outcomes as Outcomes
 from .outcomes import flight_outcomes as flight_outcomes
@@ -40,6 +51,7 @@ from .presets import PaperFlight as PaperFlight
 from .presets import paper_flight as paper_flight
 from .sensitivity import OUTCOME_ALIASES as OUTCOME_ALIASES
 from .sensitivity import Sensitivity as Sensitivity
+from .sensitivity import resolve_outcome as resolve_outcome
 from .sensitivity import sensitivity as sensitivity
 from .simulation import STATUS_NAMES as STATUS_NAMES
 from .simulation import Trajectory as Trajectory
@@ -58,51 +70,63 @@ from .wind import LogWind as LogWind
 __version__ = "0.2.0"
 
 __all__ = [
+    "aero_forces_moments",
+    "air_density",
     "ALL_COEFFICIENT_NAMES",
     "COEFFICIENT_NAMES",
     "COEFFICIENT_SETS",
     "Coefficients",
+    "coefficients_from_dict",
+    "coefficients_to_json",
+    "Combined",
     "ConstantWind",
+    "Constraint",
+    "Curve",
+    "DEFAULT_BOUNDS",
     "DEFAULT_DISC",
-    "DISC_PRESETS",
+    "DESIGN_FIELDS",
+    "design_throw",
+    "DesignResult",
     "Disc",
+    "disc_preset",
+    "DISC_PRESETS",
     "DiscPreset",
-    "EULER_MARGIN",
     "Environment",
+    "EULER_MARGIN",
+    "flight_outcomes",
     "FLIGHTS",
     "GENERAL_COEFFICIENT_NAMES",
+    "Hover",
+    "load_coefficients",
     "LogWind",
+    "Objective",
+    "OPTIONS",
     "OUTCOME_ALIASES",
     "OUTCOME_NAMES",
     "Outcomes",
-    "OPTIONS",
-    "PaperFlight",
-    "SPIN_SCALES",
-    "STATE_NAMES",
-    "Sensitivity",
-    "SweepResult",
-    "STATUS_NAMES",
-    "State",
-    "THROW_FIELDS",
-    "Throw",
-    "Trajectory",
-    "aero_forces_moments",
-    "air_density",
-    "coefficients_from_dict",
-    "coefficients_to_json",
-    "disc_preset",
-    "flight_outcomes",
-    "load_coefficients",
     "outcomes",
     "output_times",
     "paper_flight",
+    "PaperFlight",
     "plot_flight",
     "plot_path",
     "plot_states",
+    "Range",
+    "resolve_outcome",
     "save_figure",
+    "Sensitivity",
     "sensitivity",
     "simulate",
+    "SPIN_SCALES",
+    "State",
+    "STATE_NAMES",
     "status_name",
+    "STATUS_NAMES",
     "sweep",
+    "SweepResult",
+    "Target",
+    "Throw",
+    "THROW_FIELDS",
+    "Trajectory",
     "vector_field",
 ]

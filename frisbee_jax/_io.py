@@ -1,5 +1,6 @@
 """File input and output for the command line: atomic writes, CSV and JSON
-trajectories, and the JSON form of the disc presets.
+trajectories, the JSON form of the disc presets, tables of mixed numbers and
+labels, and files of release states.
 
 Every file is written atomically: the content goes to a temporary file in the
 target directory, is flushed and fsynced, and then replaces the target with
@@ -12,6 +13,7 @@ public objects of :mod:`frisbee_jax`.
 """
 
 import contextlib
+import csv
 import json
 import math
 import os
@@ -31,6 +33,9 @@ __all__ = [
     "write_text",
     "write_csv",
     "write_json",
+    "write_table",
+    "json_safe",
+    "read_states_csv",
     "trajectory_summary",
     "presets_summary",
 ]
@@ -104,6 +109,109 @@ def write_csv(
 def write_json(path: str | os.PathLike, obj) -> None:
     """Writes ``obj`` as indented, strict JSON (no NaN or Infinity)."""
     write_text(path, json.dumps(obj, indent=2, allow_nan=False) + "\n")
+
+
+def write_table(path: str | os.PathLike, header: Sequence[str], rows) -> None:
+    """Writes rows of numbers and labels as CSV; numbers in full (round-trip) precision.
+
+    Args:
+        path: target file.
+        header: the column names.
+        rows: an iterable of sequences of ``len(header)`` values; a ``str`` is written
+            as it is (it must not contain a comma, quote or line break), anything else
+            as a float (``nan`` and ``inf`` as such).
+    """
+
+    def cell(x) -> str:
+        if isinstance(x, str):
+            if any(c in x for c in ',"\n\r'):
+                raise ValueError(f"a label may not contain a comma, quote or line break: {x!r}")
+            return x
+        return _number(x)
+
+    lines = [",".join(header)]
+    for row in rows:
+        if len(row) != len(header):
+            raise ValueError(f"a row has {len(row)} values, the header {len(header)}")
+        lines.append(",".join(cell(x) for x in row))
+    write_text(path, "\n".join(lines) + "\n")
+
+
+def json_safe(obj):
+    """``obj`` with every non-finite float replaced by ``None`` (JSON null), in nested
+    dicts, lists and tuples."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, float):
+        return obj if math.isfinite(obj) else None
+    return obj
+
+
+def read_states_csv(path: str | os.PathLike) -> np.ndarray:
+    """Reads release states from a CSV file with a header naming the 12 state columns.
+
+    The header must name exactly the :data:`STATE_NAMES`, in any order (a trajectory
+    CSV without its ``t`` column qualifies).  Every cell is a number; ``nan`` (and
+    ``inf``) are read as such, so that such a row can be reported rather than dropped.
+    Blank lines are skipped.
+
+    Returns:
+        An array of shape ``(n, 12)``, n >= 1, columns ordered as ``STATE_NAMES``.
+
+    Raises:
+        ValueError: for a missing, unknown or repeated column, a row of the wrong
+            length, a cell that is not a number, or a file without rows; the message
+            names the file and, for a bad cell, the line and column.
+        OSError: when the file cannot be read.
+    """
+    name = str(path)
+    with open(path, newline="", encoding="utf-8") as f:
+        lines = [
+            (i, row) for i, row in enumerate(csv.reader(f), start=1) if any(map(str.strip, row))
+        ]
+    if not lines:
+        raise ValueError(f"states file {name!r} is empty; it needs a header naming the columns "
+                         + ",".join(STATE_NAMES))  # fmt: skip
+    _, header = lines[0]
+    header = [h.strip() for h in header]
+    repeated = sorted({h for h in header if header.count(h) > 1})
+    if repeated:
+        raise ValueError(f"states file {name!r}: repeated column(s) {', '.join(repeated)}")
+    unknown = [h for h in header if h not in STATE_NAMES]
+    missing = [n for n in STATE_NAMES if n not in header]
+    if unknown or missing:
+        problems = []
+        if unknown:
+            problems.append("unknown column(s) " + ", ".join(map(repr, unknown)))
+        if missing:
+            problems.append("missing column(s) " + ", ".join(missing))
+        raise ValueError(
+            f"states file {name!r}: {'; '.join(problems)}; the header must name exactly "
+            + ",".join(STATE_NAMES)
+            + " (any order)"
+        )
+    order = [header.index(n) for n in STATE_NAMES]
+    rows = []
+    for lineno, row in lines[1:]:
+        if len(row) != len(header):
+            raise ValueError(
+                f"states file {name!r} line {lineno}: {len(row)} values, expected {len(header)}"
+            )
+        values = []
+        for j in order:
+            try:
+                values.append(float(row[j]))
+            except ValueError:
+                raise ValueError(
+                    f"states file {name!r} line {lineno}, column {header[j]}: "
+                    f"{row[j].strip()!r} is not a number"
+                ) from None
+        rows.append(values)
+    if not rows:
+        raise ValueError(f"states file {name!r} has a header but no rows")
+    return np.asarray(rows, dtype=float)
 
 
 def _json_float(x) -> float | None:

@@ -34,6 +34,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from ._arrays import as_float
 from .frames import T_NB
 from .parameters import Disc, Environment
 
@@ -56,6 +57,7 @@ OPTIONS: dict[str, tuple[str, ...]] = {
     "spin_scale": SPIN_SCALES,
     "spin_down": ("paper", "dynamic_pressure"),
     "drag_min": ("zero_alpha", "zero_lift"),
+    "magnus_rate": ("gamma_dot", "omega3"),
 }
 """The static model options of :class:`Coefficients` and their allowed values."""
 
@@ -78,7 +80,8 @@ class Coefficients(eqx.Module):
     """Aerodynamic coefficients: the paper's eight (Table 1) and the general terms.
 
     With every general term at its default (zero, ``spin_down="paper"``,
-    ``drag_min="zero_alpha"``) this is exactly the paper's model.  The general
+    ``drag_min="zero_alpha"``, ``magnus_rate="gamma_dot"``) this is exactly the
+    paper's model.  The general
     terms are those of Hummel's later work on the same disc (``design/aerodynamics.md``).
     Signs follow our frames: M2 is about d2 (pointing left), so **positive M2 is
     nose-down**; M1 is about d1 (forward), positive rolls the right edge down.
@@ -107,22 +110,29 @@ class Coefficients(eqx.Module):
         drag_min: static; ``"zero_alpha"``: C_d = C_do + C_dα α² (as printed);
             ``"zero_lift"``: C_d = C_do + C_dα (α − α0)² with α0 = −C_lo/C_lα, the
             zero-lift angle, where Potts and Crowther's data put the drag minimum.
+        magnus_rate: static; the spin rate of the C_Rγ term: ``"gamma_dot"`` uses
+            the Euler rate γ' as the paper prints it; ``"omega3"`` uses the spin
+            ω3 = φ' sin θ + γ'.  γ' depends on how the 1-2-3 frame is oriented
+            (φ' sin θ is part of the spin), so with ``"gamma_dot"`` a throw rotated
+            about the vertical flies slightly differently; ``"omega3"`` is
+            invariant and is what the general presets use.
     """
 
-    C_lo: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_la: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_do: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_da: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_Ma: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_Ma_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_Rg: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_Nr: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    C_M0: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
-    C_Rp: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
-    C_Mq: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
+    C_lo: Float[Array, ""] = eqx.field(converter=as_float)
+    C_la: Float[Array, ""] = eqx.field(converter=as_float)
+    C_do: Float[Array, ""] = eqx.field(converter=as_float)
+    C_da: Float[Array, ""] = eqx.field(converter=as_float)
+    C_Ma: Float[Array, ""] = eqx.field(converter=as_float)
+    C_Ma_dot: Float[Array, ""] = eqx.field(converter=as_float)
+    C_Rg: Float[Array, ""] = eqx.field(converter=as_float)
+    C_Nr: Float[Array, ""] = eqx.field(converter=as_float)
+    C_M0: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
+    C_Rp: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
+    C_Mq: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
     spin_scale: Literal["none", "sqrt(d/g)"] = eqx.field(default="none", static=True)
     spin_down: Literal["paper", "dynamic_pressure"] = eqx.field(default="paper", static=True)
     drag_min: Literal["zero_alpha", "zero_lift"] = eqx.field(default="zero_alpha", static=True)
+    magnus_rate: Literal["gamma_dot", "omega3"] = eqx.field(default="gamma_dot", static=True)
 
     def __check_init__(self):
         for name, allowed in OPTIONS.items():
@@ -141,6 +151,7 @@ class Coefficients(eqx.Module):
         return (
             self.spin_down == "paper"
             and self.drag_min == "zero_alpha"
+            and self.magnus_rate == "gamma_dot"
             and all(float(getattr(self, n)) == 0.0 for n in GENERAL_COEFFICIENT_NAMES)
         )
 
@@ -248,7 +259,8 @@ def aero_forces_moments(
     g = environment.gravity
     sigma = jnp.sqrt(d / jnp.where(g > 0, g, 1.0))
     spin_sigma = sigma if c.spin_scale == "sqrt(d/g)" else 1.0
-    M1 = qAd * c.C_Rg * spin_sigma * gamma_dot  # about d1
+    magnus_spin = omega3 if c.magnus_rate == "omega3" else gamma_dot
+    M1 = qAd * c.C_Rg * spin_sigma * magnus_spin  # about d1
     M2 = qAd * (c.C_M0 + c.C_Ma * alpha)  # about d2; positive is nose-down
 
     # Damping: −qAd (k_roll p_d d1 + k_pitch q_d d2), with k_roll = C_Mα' + σ C_Rp

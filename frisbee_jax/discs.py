@@ -8,7 +8,7 @@ File format (JSON): either exactly the paper's eight keys
 ``C_lo C_la C_do C_da C_Ma C_Ma_dot C_Rg C_Nr`` (optionally ``spin_scale``; the
 general terms are then zero), or the full general set: those eight plus
 ``C_M0 C_Rp C_Mq`` and optionally the options ``spin_scale``, ``spin_down``,
-``drag_min``.  Anything else is an error naming the missing or unknown keys.
+``drag_min``, ``magnus_rate``.  Anything else is an error naming the missing or unknown keys.
 """
 
 import dataclasses
@@ -72,7 +72,7 @@ def _ultrastar() -> Coefficients:
         C_da=0.685,
         C_Ma=-0.4338,  # thesis CMa +0.4338 nose-up -> our M2 (nose-down positive)
         C_Ma_dot=0.0,  # the thesis has separate dampings instead (C_Rp, C_Mq)
-        C_Rg=-0.00171,  # thesis CRr r, with r = -omega3 (z down) -> our C_Rg gamma'
+        C_Rg=-0.00171,  # thesis CRr r, with r = -omega3 (z down) -> our C_Rg omega3
         C_Nr=7.1e-6,  # thesis CNr -7.1e-6 on r (z down) -> positive slows our omega3
         C_M0=0.0821,  # thesis CM0 -0.0821 nose-up -> +0.0821 nose-down
         C_Rp=0.0055,  # thesis CRp -0.0055 (opposes roll rate) -> positive damps
@@ -80,6 +80,7 @@ def _ultrastar() -> Coefficients:
         spin_scale="sqrt(d/g)",
         spin_down="dynamic_pressure",
         drag_min="zero_lift",
+        magnus_rate="omega3",
     )
 
 

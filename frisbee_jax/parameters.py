@@ -8,9 +8,9 @@ boundary by :func:`frisbee_jax.simulate` (see ``_checks.py``).
 import math
 
 import equinox as eqx
-import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from ._arrays import as_float
 from .wind import ConstantWind
 
 __all__ = ["Disc", "Environment", "air_density"]
@@ -29,11 +29,11 @@ class Disc(eqx.Module):
         area: planform area A [m²], the reference area of forces and moments.
     """
 
-    mass: Float[Array, ""] = eqx.field(default=0.175, converter=jnp.asarray)
-    I_axial: Float[Array, ""] = eqx.field(default=0.00197, converter=jnp.asarray)
-    I_diametral: Float[Array, ""] = eqx.field(default=0.00138, converter=jnp.asarray)
-    diameter: Float[Array, ""] = eqx.field(default=0.269, converter=jnp.asarray)
-    area: Float[Array, ""] = eqx.field(default=0.057, converter=jnp.asarray)
+    mass: Float[Array, ""] = eqx.field(default=0.175, converter=as_float)
+    I_axial: Float[Array, ""] = eqx.field(default=0.00197, converter=as_float)
+    I_diametral: Float[Array, ""] = eqx.field(default=0.00138, converter=as_float)
+    diameter: Float[Array, ""] = eqx.field(default=0.269, converter=as_float)
+    area: Float[Array, ""] = eqx.field(default=0.057, converter=as_float)
 
 
 class Environment(eqx.Module):
@@ -49,8 +49,8 @@ class Environment(eqx.Module):
             the air velocity [m/s] in N (``wind.py``); default: no wind.
     """
 
-    air_density: Float[Array, ""] = eqx.field(default=1.23, converter=jnp.asarray)
-    gravity: Float[Array, ""] = eqx.field(default=9.7935, converter=jnp.asarray)
+    air_density: Float[Array, ""] = eqx.field(default=1.23, converter=as_float)
+    gravity: Float[Array, ""] = eqx.field(default=9.7935, converter=as_float)
     wind: eqx.Module = eqx.field(default_factory=ConstantWind)
 
 

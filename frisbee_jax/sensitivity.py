@@ -14,8 +14,10 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from ._checks import check_inputs
 from .aerodynamics import ALL_COEFFICIENT_NAMES, Coefficients
 from .outcomes import OUTCOME_NAMES, outcome_status_label, outcomes
+from .parameters import Disc, Environment
 from .state import STATE_NAMES, State
 
 __all__ = ["sensitivity", "Sensitivity", "OUTCOME_ALIASES", "resolve_outcome"]
@@ -100,6 +102,12 @@ def sensitivity(
     if hasattr(state0, "to_state"):
         state0 = state0.to_state()
     y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
+    # The gradient traces its inputs, so validate the concrete values here first.
+    check_inputs(
+        y0, coefficients, Disc() if disc is None else disc,
+        Environment() if environment is None else environment,
+        settings.get("t_end", 30.0), ground=True,
+    )  # fmt: skip
     c0 = jnp.stack([getattr(coefficients, n) for n in ALL_COEFFICIENT_NAMES]).astype(y0.dtype)
     options = coefficients.options()
 

@@ -133,7 +133,9 @@ def _euler_margin(side):
 
 
 @eqx.filter_jit
-def _solve(y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, max_steps, root_tol):
+def _solve(
+    y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, max_steps, root_tol, adjoint
+):
     invalid = invalid_input_mask(y0, coefficients, disc, environment, t_end, ground)
     invalid |= ~jnp.all(jnp.isfinite(ts))
     # An invalid throw is integrated from a harmless placeholder (so that nothing
@@ -170,6 +172,9 @@ def _solve(y0, coefficients, disc, environment, t_end, ts, ground, rtol, atol, m
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
         event=event,
         max_steps=max_steps,
+        adjoint=diffrax.ForwardMode()
+        if adjoint == "forward"
+        else diffrax.RecursiveCheckpointAdjoint(),
         throw=False,
     )
     final_ts, final_ys = sol.ts[-1], sol.ys[-1]
@@ -233,6 +238,7 @@ def simulate(
     atol: float = 1e-8,
     max_steps: int = 10_000,
     root_tol: float | None = None,
+    adjoint: str = "reverse",
 ) -> Trajectory:
     """Simulates one flight of the Hubbard & Hummel model.
 
@@ -253,6 +259,11 @@ def simulate(
         root_tol: tolerance of the Newton root find of the landing time [s];
             default ``max(1e-12, 100 ε)`` for the state's float type (1e-12 in
             float64, about 1e-5 in float32).
+        adjoint: how derivatives are taken through the solve: ``"reverse"``
+            (diffrax's ``RecursiveCheckpointAdjoint``: ``jax.grad``/``jacrev``, the
+            right choice for a scalar of many inputs) or ``"forward"``
+            (``ForwardMode``: ``jax.jvp``/``jacfwd``, cheaper for few inputs and
+            needed by forward-mode least squares).
 
     Returns:
         A :class:`Trajectory`.  Solver failures are reported in its ``status``,
@@ -293,7 +304,9 @@ def simulate(
     if root_tol is None:
         root_tol = max(1e-12, 100 * float(jnp.finfo(dtype).eps))
     t_end = jnp.asarray(t_end, dtype=y0.dtype)
+    if adjoint not in ("reverse", "forward"):
+        raise ValueError(f"adjoint must be 'reverse' or 'forward', got {adjoint!r}")
     return _solve(
         y0, coefficients, disc, environment, t_end, ts,
-        bool(ground), float(rtol), float(atol), int(max_steps), float(root_tol),
+        bool(ground), float(rtol), float(atol), int(max_steps), float(root_tol), adjoint,
     )  # fmt: skip

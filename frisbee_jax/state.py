@@ -14,6 +14,8 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
+from ._arrays import as_float
+
 __all__ = ["State", "STATE_NAMES"]
 
 STATE_NAMES: tuple[str, ...] = (
@@ -32,18 +34,18 @@ class State(eqx.Module):
         phi_dot, theta_dot, gamma_dot: Euler angle rates [rad/s].
     """
 
-    x: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    y: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    z: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    u: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    v: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    w: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    phi: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    theta: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    gamma: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    phi_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    theta_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    gamma_dot: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    x: Float[Array, ""] = eqx.field(converter=as_float)
+    y: Float[Array, ""] = eqx.field(converter=as_float)
+    z: Float[Array, ""] = eqx.field(converter=as_float)
+    u: Float[Array, ""] = eqx.field(converter=as_float)
+    v: Float[Array, ""] = eqx.field(converter=as_float)
+    w: Float[Array, ""] = eqx.field(converter=as_float)
+    phi: Float[Array, ""] = eqx.field(converter=as_float)
+    theta: Float[Array, ""] = eqx.field(converter=as_float)
+    gamma: Float[Array, ""] = eqx.field(converter=as_float)
+    phi_dot: Float[Array, ""] = eqx.field(converter=as_float)
+    theta_dot: Float[Array, ""] = eqx.field(converter=as_float)
+    gamma_dot: Float[Array, ""] = eqx.field(converter=as_float)
 
     @classmethod
     def from_array(cls, y: Float[ArrayLike, "12"]) -> "State":

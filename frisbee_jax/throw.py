@@ -29,6 +29,7 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from ._arrays import as_float
 from .frames import T_NB
 from .state import State
 
@@ -42,7 +43,7 @@ THROW_FIELDS: tuple[str, ...] = (
 
 
 def _f(default):
-    return eqx.field(default=default, converter=jnp.asarray)
+    return eqx.field(default=default, converter=as_float)
 
 
 class Throw(eqx.Module):

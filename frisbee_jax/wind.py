@@ -15,6 +15,8 @@ import equinox as eqx
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from ._arrays import as_float
+
 __all__ = ["ConstantWind", "LogWind"]
 
 
@@ -32,8 +34,8 @@ class ConstantWind(eqx.Module):
         direction: heading the wind blows towards [rad] (see the module docstring).
     """
 
-    speed: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
-    direction: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
+    speed: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
+    direction: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
 
     def __call__(self, position: Float[Array, "3"], t: Float[Array, ""]) -> Float[Array, "3"]:
         """Air velocity [m/s] in N at ``position`` [m] and time ``t`` [s]."""
@@ -55,10 +57,10 @@ class LogWind(eqx.Module):
         direction: heading the wind blows towards [rad].
     """
 
-    ref_speed: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    ref_height: Float[Array, ""] = eqx.field(default=10.0, converter=jnp.asarray)
-    roughness: Float[Array, ""] = eqx.field(default=0.03, converter=jnp.asarray)
-    direction: Float[Array, ""] = eqx.field(default=0.0, converter=jnp.asarray)
+    ref_speed: Float[Array, ""] = eqx.field(converter=as_float)
+    ref_height: Float[Array, ""] = eqx.field(default=10.0, converter=as_float)
+    roughness: Float[Array, ""] = eqx.field(default=0.03, converter=as_float)
+    direction: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
 
     def speed_at(self, z: Float[Array, ""]) -> Float[Array, ""]:
         """Wind speed [m/s] at height ``z`` [m]."""

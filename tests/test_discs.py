@@ -38,7 +38,7 @@ def test_ultrastar_mapping():
         "C_Mq": 0.005,
     }  # fmt: skip
     assert c.options() == {"spin_scale": "sqrt(d/g)", "spin_down": "dynamic_pressure",
-                           "drag_min": "zero_lift"}  # fmt: skip
+                           "drag_min": "zero_lift", "magnus_rate": "omega3"}  # fmt: skip
     assert not c.is_paper_model
 
 
@@ -131,3 +131,24 @@ def test_ultrastar_fades_left_at_the_end_of_a_nose_up_release():
     # ... whose turn rate shrinks steadily and reverses to the left before landing.
     i_rev = int(np.argmax(rate > 0))
     assert rate[-1] > 0.5 and np.all(rate[i_rev:] > 0) and t[i_rev] < t[-1] - 0.5
+
+
+def test_ultrastar_flight_is_invariant_under_a_rotation_about_the_vertical():
+    # With magnus_rate="omega3" the model has no preferred horizontal direction: the
+    # same throw along another heading gives the same range and curvature.  (With
+    # the paper's gamma_dot, a frame-dependent Euler rate, it would not: 17.5700 m
+    # vs 17.5744 m for headings 0 and 1 rad.)
+    c = fj.disc_preset("ultrastar").coefficients
+    assert c.magnus_rate == "omega3"
+    runs = [
+        fj.outcomes(
+            fj.Throw(speed=14.0, launch_angle=0.1, nose=0.05, spin=-60.0, heading=h),
+            c,
+            rtol=1e-10,
+            atol=1e-10,
+        )  # fmt: skip
+        for h in (0.0, 1.0)
+    ]
+    for name in ("range", "lateral", "heading_change", "t_land", "max_height"):
+        assert float(getattr(runs[1], name)) == pytest.approx(float(getattr(runs[0], name)),
+                                                              abs=1e-9)  # fmt: skip

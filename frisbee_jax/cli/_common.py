@@ -1,0 +1,385 @@
+"""The shared parsing of the ``frisbee`` subcommands: the one-line-error parser,
+error types, argument types, defaults, and the release / model / environment /
+solver option groups.  Their resolution into public objects is in
+:mod:`._resolve`, the shared help text in :mod:`._help`.  No physics here.
+"""
+
+import argparse
+import contextlib
+import dataclasses
+import math
+import re
+import textwrap
+from pathlib import Path
+
+import jax
+
+from .. import (
+    DEFAULT_DISC,
+    FLIGHTS,
+    OUTCOME_ALIASES,
+    STATE_NAMES,
+    THROW_FIELDS,
+    ConstantWind,
+    Environment,
+    LogWind,
+    Throw,
+)
+from ..sensitivity import resolve_outcome
+
+PROG = "frisbee"
+
+# What an absent `--flight` means for --coefficients table1/reconstructed: the
+# coefficient row of this flight (the ultimate disc's typical throw in the paper).
+# Without --flight the default disc is DEFAULT_DISC (a --state or --throw release).
+DEFAULT_FLIGHT = "bffl8"
+DEFAULT_TOL = 1e-8  # simulate's and sensitivity's default rtol and atol
+DEFAULT_MAX_STEPS = 10_000  # simulate's default
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+SUMMARY_WIDTH = 100  # the printed summary's line width
+
+
+class CLIError(Exception):
+    """A bad argument or input: reported as one line, exit code 2."""
+
+
+class WriteError(Exception):
+    """A file that could not be written: exit code 1."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser that raises :class:`CLIError` instead of printing the
+    usage and exiting, so that every argument error is one line."""
+
+    def error(self, message):
+        raise CLIError(message)
+
+
+class Formatter(argparse.RawDescriptionHelpFormatter):
+    def __init__(self, prog):
+        super().__init__(prog, max_help_position=30, width=100)
+
+
+def enable_float64() -> None:
+    """The CLI is an application: float64 for every computation it runs."""
+    jax.config.update("jax_enable_x64", True)
+
+
+def wrap(prefix: str, text: str, indent: int | None = None, width: int = 92) -> str:
+    """``prefix + text``, filled to ``width`` with continuation lines indented by
+    ``indent`` (default: the prefix's length)."""
+    indent = len(prefix) if indent is None else indent
+    return textwrap.fill(
+        text, width, initial_indent=prefix, subsequent_indent=" " * indent, break_on_hyphens=False
+    )
+
+
+def one_line(message) -> str:
+    return " ".join(str(message).split())
+
+
+@contextlib.contextmanager
+def writing(default_name=""):
+    """Turns an ``OSError`` while writing outputs into a :class:`WriteError`."""
+    try:
+        yield
+    except OSError as e:
+        raise WriteError(f"cannot write {e.filename or default_name}: {e.strerror or e}") from None
+
+
+def check_plot_path(path: Path | None) -> None:
+    if path is not None and path.suffix.lower() not in PLOT_SUFFIXES:
+        raise CLIError(
+            f"argument --plot: cannot tell the figure format from {str(path)!r}; "
+            f"use a name ending in {', '.join(PLOT_SUFFIXES)}"
+        )
+
+
+# ---------------------------------------------------------------------------
+# Argument types
+
+
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
+    return value
+
+
+def state_vector(text: str) -> tuple[float, ...]:
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != len(STATE_NAMES):
+        raise argparse.ArgumentTypeError(
+            f"expected {len(STATE_NAMES)} comma-separated numbers "
+            f"({','.join(STATE_NAMES)}), got {len(parts)}"
+        )
+    values = []
+    for name, part in zip(STATE_NAMES, parts, strict=True):
+        try:
+            values.append(finite_float(part))
+        except argparse.ArgumentTypeError as e:
+            raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    return tuple(values)
+
+
+THROW_EXAMPLE = "speed=14,launch_angle=0.1,nose=0.05,roll=0,spin=-60,height=1.0"
+
+
+def throw_fields(text: str) -> dict[str, float]:
+    """``KEY=VALUE,...`` over the Throw fields, as ``{key: float}``."""
+    values: dict[str, float] = {}
+    for part in text.split(","):
+        key, sep, value = (s.strip() for s in part.partition("="))
+        if not sep:
+            raise argparse.ArgumentTypeError(
+                f"{part.strip()!r} is not KEY=VALUE (e.g. {THROW_EXAMPLE})"
+            )
+        if key not in THROW_FIELDS:
+            raise argparse.ArgumentTypeError(
+                f"unknown key {key!r}; expected some of {', '.join(THROW_FIELDS)}"
+            )
+        if key in values:
+            raise argparse.ArgumentTypeError(f"{key} is given twice")
+        try:
+            values[key] = finite_float(value)
+        except argparse.ArgumentTypeError as e:
+            raise argparse.ArgumentTypeError(f"{key}: {e}") from None
+    return values
+
+
+def outcome_name(text: str) -> str:
+    """An outcome name or alias, resolved to the ``Outcomes`` field."""
+    try:
+        return resolve_outcome(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+OUTCOME_CHOICES = f"range|{'|'.join(OUTCOME_ALIASES)}|max_height|..."
+
+
+@dataclasses.dataclass(frozen=True)
+class WindSpec:
+    speed: float  # [m/s], at ref_height for a log profile
+    direction_deg: float  # heading the wind blows towards [deg]
+    ref_height: float | None = None  # [m]; None: a constant wind
+    roughness: float | None = None  # [m]
+
+    def wind(self):
+        direction = math.radians(self.direction_deg)
+        if self.ref_height is None:
+            return ConstantWind(self.speed, direction)
+        return LogWind(
+            ref_speed=self.speed,
+            ref_height=self.ref_height,
+            roughness=self.roughness,
+            direction=direction,
+        )
+
+    def describe(self) -> str:
+        where = f"towards {self.direction_deg:g} deg from +x"
+        if self.ref_height is None:
+            return f"constant {self.speed:g} m/s {where}"
+        return (
+            f"log profile {self.speed:g} m/s at {self.ref_height:g} m (roughness "
+            f"{self.roughness:g} m) {where}"
+        )
+
+
+_WIND_FORMS = "SPEED,DIRECTION_DEG or SPEED,DIRECTION_DEG,log:REF_HEIGHT,ROUGHNESS"
+
+
+def wind_spec(text: str) -> WindSpec:
+    parts = [p.strip() for p in text.split(",")]
+    log = len(parts) == 4 and parts[2].startswith("log:")
+    if len(parts) != 2 and not log:
+        raise argparse.ArgumentTypeError(f"expected {_WIND_FORMS}, got {text!r}")
+    if log:
+        parts[2] = parts[2][len("log:") :]
+    names = ("speed", "direction", "reference height", "roughness")
+    values = []
+    for name, part in zip(names, parts, strict=False):
+        try:
+            values.append(finite_float(part))
+        except argparse.ArgumentTypeError as e:
+            raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    if values[0] < 0:
+        raise argparse.ArgumentTypeError(f"speed must be >= 0, got {parts[0]!r}")
+    if not log:
+        return WindSpec(values[0], values[1])
+    ref_height, roughness = values[2], values[3]
+    if not roughness > 0:
+        raise argparse.ArgumentTypeError(f"roughness must be positive, got {parts[3]!r}")
+    if not ref_height > roughness:
+        raise argparse.ArgumentTypeError(
+            f"reference height {ref_height:g} m must exceed the roughness {roughness:g} m"
+        )
+    return WindSpec(values[0], values[1], ref_height, roughness)
+
+
+# A value that starts like a negative number but is not one to argparse
+# ("-1.42,-0.40,...", "-1e-8") is taken for an option; the numeric options get it
+# glued on ("--state=-1.42,...") so that it reaches their check.
+_GLUE_OPTIONS = (
+    "--state", "--throw", "--wind", "--air-density", "--altitude", "--temperature",
+    "--gravity", "--t-end", "--dt", "--rtol", "--atol", "--max-steps", "--chunk-size",
+)  # fmt: skip
+_NEGATIVE = re.compile(r"^-\.?\d")
+
+
+def glue_negative_values(argv: list[str]) -> list[str]:
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in _GLUE_OPTIONS and i + 1 < len(argv) and _NEGATIVE.match(argv[i + 1]):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
+
+
+# ---------------------------------------------------------------------------
+# Defaults
+
+
+def _field_defaults(module) -> dict:
+    # The declared defaults as Python numbers: an instance made at import time would
+    # hold float32 values (x64 is switched on only in main).
+    return {f.name: f.default for f in dataclasses.fields(module)}
+
+
+_ENVIRONMENT_DEFAULTS = _field_defaults(Environment)
+DEFAULT_AIR_DENSITY = _ENVIRONMENT_DEFAULTS["air_density"]  # Table 2 [kg/m³]
+DEFAULT_GRAVITY = _ENVIRONMENT_DEFAULTS["gravity"]  # Table 2 [m/s²]
+THROW_UNITS = {
+    "speed": "m/s", "launch_angle": "rad", "heading": "rad", "nose": "rad", "roll": "rad",
+    "spin": "rad/s", "height": "m", "x": "m", "y": "m", "phi_dot": "rad/s",
+    "theta_dot": "rad/s", "spin_angle": "rad",
+}  # fmt: skip
+THROW_DEFAULTS = {name: _field_defaults(Throw)[name] for name in THROW_FIELDS}
+# ---------------------------------------------------------------------------
+# Option groups
+
+
+def add_release_options(p, flight_help: str) -> None:
+    """``--flight`` and the mutually exclusive ``--state`` / ``--throw``."""
+    p.add_argument("--flight", choices=FLIGHTS, help=flight_help)
+    release = p.add_mutually_exclusive_group()
+    release.add_argument(
+        "--state",
+        type=state_vector,
+        metavar="x,y,z,u,v,w,phi,theta,gamma,phi_dot,theta_dot,gamma_dot",
+        help="release state: 12 comma-separated numbers [m, m/s, rad, rad/s]",
+    )
+    release.add_argument(
+        "--throw",
+        type=throw_fields,
+        metavar="KEY=VALUE,...",
+        help=f"release as speed, angles, spin, height (see above), e.g. {THROW_EXAMPLE}",
+    )
+
+
+def add_model_options(
+    p, *, disc_help: str | None = None, coefficients_help: str | None = None
+) -> None:
+    """The mutually exclusive ``--disc`` / ``--coefficients``."""
+    aero = p.add_mutually_exclusive_group()
+    aero.add_argument(
+        "--disc",
+        metavar="NAME|PATH.json",
+        help=disc_help
+        or f"disc preset or coefficients file (default without --flight: {DEFAULT_DISC})",
+    )
+    aero.add_argument(
+        "--coefficients",
+        metavar="{table1,reconstructed,PATH.json}",
+        help=coefficients_help
+        or "paper coefficient set or file (default with --flight: table1; "
+        "'reconstructed' is a hypothesis, see above)",
+    )
+
+
+def add_environment_options(p) -> None:
+    """``--wind``, ``--air-density`` / ``--altitude`` / ``--temperature``, ``--gravity``."""
+    p.add_argument(
+        "--wind",
+        type=wind_spec,
+        metavar="SPEED,DIR_DEG[,log:REF_HEIGHT,ROUGHNESS]",
+        help="wind [m/s] blowing towards DIR_DEG [deg from +x towards +y] (default: none)",
+    )
+    p.add_argument(
+        "--air-density",
+        type=positive_float,
+        metavar="RHO",
+        help=f"air density [kg/m^3] (default {DEFAULT_AIR_DENSITY:g})",
+    )
+    p.add_argument(
+        "--altitude",
+        type=finite_float,
+        metavar="M",
+        help="altitude [m] for the air density (standard atmosphere)",
+    )
+    p.add_argument(
+        "--temperature",
+        type=finite_float,
+        metavar="C",
+        help="air temperature [deg C] for the air density",
+    )
+    p.add_argument(
+        "--gravity",
+        type=positive_float,
+        metavar="G",
+        help=f"gravitational acceleration [m/s^2] (default {DEFAULT_GRAVITY:g})",
+    )
+
+
+def add_t_end_option(p, *, default: float | None, help: str) -> None:
+    p.add_argument("--t-end", type=positive_float, default=default, metavar="T", help=help)
+
+
+def add_solver_options(p, *, tol: float, dt: float | None = None, dt_help: str = "") -> None:
+    """``--dt`` (when ``dt`` is given), ``--rtol``, ``--atol`` and ``--max-steps``."""
+    if dt is not None:
+        p.add_argument(
+            "--dt",
+            type=positive_float,
+            default=dt,
+            metavar="DT",
+            help=f"{dt_help} (default {dt:g})",
+        )
+    for name, what in (("rtol", "relative"), ("atol", "absolute")):
+        p.add_argument(
+            f"--{name}",
+            type=positive_float,
+            default=tol,
+            metavar=name[0].upper(),
+            help=f"{what} tolerance of the solver (default {tol:g})",
+        )
+    p.add_argument(
+        "--max-steps",
+        type=positive_int,
+        default=DEFAULT_MAX_STEPS,
+        metavar="N",
+        help=f"solver step budget (default {DEFAULT_MAX_STEPS})",
+    )

@@ -1,0 +1,187 @@
+"""Resolution of the shared options into public :mod:`frisbee_jax` objects (the
+coefficients and disc, the environment, the release) and the summary lines that
+describe them."""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .. import (
+    COEFFICIENT_SETS,
+    DEFAULT_DISC,
+    DISC_PRESETS,
+    EULER_MARGIN,
+    THROW_FIELDS,
+    Coefficients,
+    Disc,
+    Environment,
+    State,
+    Throw,
+    air_density,
+    disc_preset,
+    load_coefficients,
+    paper_flight,
+)
+from ._common import (
+    DEFAULT_AIR_DENSITY,
+    DEFAULT_FLIGHT,
+    DEFAULT_GRAVITY,
+    SUMMARY_WIDTH,
+    THROW_DEFAULTS,
+    THROW_UNITS,
+    CLIError,
+    WindSpec,
+    wrap,
+)
+
+
+def _is_file_spec(spec: str) -> bool:
+    """Whether a --disc/--coefficients value that names no preset means a file."""
+    path = Path(spec)
+    return path.exists() or path.suffix.lower() == ".json"
+
+
+def _load_file(spec: str) -> Coefficients:
+    try:
+        return load_coefficients(Path(spec))
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+
+
+@dataclasses.dataclass(frozen=True)
+class Aero:
+    coefficients: Coefficients
+    disc: Disc
+    label: str  # for the header line
+    lines: tuple[str, ...] = ()  # extra summary lines
+
+
+def aero(args, flight_name: str = DEFAULT_FLIGHT, flight_mode: bool = False) -> Aero:
+    """The coefficients and disc chosen by ``--disc`` / ``--coefficients``: a paper
+    set is the row of ``flight_name``; with neither option, Table 1 in flight mode
+    and the default disc otherwise."""
+    if args.disc is None and (args.coefficients is not None or flight_mode):
+        spec = args.coefficients or "table1"
+        if spec in COEFFICIENT_SETS:
+            coefficients = paper_flight(flight_name).coefficients(spec)
+            return Aero(coefficients, Disc(), f"coefficients {spec} ({flight_name} row)")
+        if not _is_file_spec(spec):
+            raise CLIError(
+                f"argument --coefficients: {spec!r} is neither {' nor '.join(COEFFICIENT_SETS)} "
+                "nor an existing JSON file"
+            )
+        return Aero(_load_file(spec), Disc(), f"coefficients from {spec}")
+    spec = DEFAULT_DISC if args.disc is None else args.disc
+    if spec in DISC_PRESETS:
+        preset = disc_preset(spec)
+        lines = [wrap("disc         ", f"{preset.name}: {preset.source}", width=SUMMARY_WIDTH)]
+        if preset.notes:
+            lines.append(wrap("disc notes   ", preset.notes, width=SUMMARY_WIDTH))
+        return Aero(preset.coefficients, preset.disc, f"disc {spec}", tuple(lines))
+    if not _is_file_spec(spec):
+        raise CLIError(
+            f"argument --disc: unknown disc {spec!r}; expected one of "
+            f"{', '.join(DISC_PRESETS)} or a JSON coefficients file"
+        )
+    return Aero(_load_file(spec), Disc(), f"disc from {spec}")
+
+
+def environment(args) -> tuple[Environment, list[str]]:
+    """The environment of ``--wind``, the air options and ``--gravity``, and the
+    summary lines for whatever is not the default."""
+    from_atmosphere = args.altitude is not None or args.temperature is not None
+    if args.air_density is not None and from_atmosphere:
+        other = "--altitude" if args.altitude is not None else "--temperature"
+        raise CLIError(f"argument {other}: not allowed with argument --air-density")
+    lines = []
+    rho = DEFAULT_AIR_DENSITY if args.air_density is None else args.air_density
+    if from_atmosphere:
+        altitude = 0.0 if args.altitude is None else args.altitude
+        try:
+            rho = air_density(altitude, args.temperature)
+        except ValueError as e:
+            option = "--altitude" if "altitude" in str(e) else "--temperature"
+            raise CLIError(f"argument {option}: {e}") from None
+        temperature = (
+            "standard temperature" if args.temperature is None else (f"{args.temperature:g} deg C")
+        )
+        lines.append(
+            f"air          rho = {rho:.4f} kg/m^3 (altitude {altitude:g} m, {temperature}, "
+            "standard-atmosphere pressure)"
+        )
+    elif args.air_density is not None:
+        lines.append(f"air          rho = {rho:g} kg/m^3")
+    gravity = DEFAULT_GRAVITY if args.gravity is None else args.gravity
+    if args.gravity is not None:
+        lines.append(f"gravity      g = {gravity:g} m/s^2")
+    wind = {} if args.wind is None else {"wind": args.wind.wind()}
+    return Environment(air_density=rho, gravity=gravity, **wind), lines
+
+
+@dataclasses.dataclass(frozen=True)
+class Release:
+    state0: np.ndarray  # (12,) float64
+    throw: Throw | None  # the --throw release, if given
+    flight_mode: bool  # --flight given, or no release at all
+    flight_name: str  # the flight of --flight (DEFAULT_FLIGHT without it)
+    label: str  # for the header line
+
+
+def release(args) -> Release:
+    """The release of ``--flight`` / ``--state`` / ``--throw``: with none of them,
+    the state of ``--flight`` (default :data:`DEFAULT_FLIGHT`)."""
+    flight_mode = args.flight is not None or (args.state is None and args.throw is None)
+    flight_name = args.flight or DEFAULT_FLIGHT
+    throw = None
+    if args.throw is not None:
+        throw = Throw(**args.throw)
+        state0 = np.asarray(throw.to_state().to_array(), float)
+        label = "throw from --throw"
+    elif args.state is not None:
+        state0 = np.asarray(args.state, float)
+        label = "state from --state"
+    else:
+        state0 = np.asarray(paper_flight(flight_name).state0.to_array(), float)
+        label = f"flight {flight_name}"
+    if args.flight is not None and (args.state is not None or args.throw is not None):
+        label += f" (flight {flight_name} otherwise)"
+    return Release(state0, throw, flight_mode, flight_name, label)
+
+
+def check_release_above_ground(state0) -> None:
+    """The checks ``simulate`` makes on a concrete release with the ground on, for
+    commands whose solve is traced (a gradient), where they would only give the
+    status ``invalid_input``."""
+    z, theta = float(state0[2]), float(state0[7])
+    if abs(math.cos(theta)) <= EULER_MARGIN:
+        raise CLIError(
+            f"initial theta = {theta:.6g} rad is within the Euler-set margin of ±pi/2 "
+            f"(|cos theta| <= {EULER_MARGIN}), where the 1-2-3 angles are singular"
+        )
+    if z <= 0:
+        raise CLIError(f"initial z = {z:.6g} m is at or below the ground; release above z = 0")
+
+
+def release_line(throw: Throw) -> str:
+    values = throw.as_dict()
+    main = THROW_FIELDS[:7]  # speed ... height; the others only when not at their default
+    shown = [k for k in THROW_FIELDS if k in main or values[k] != THROW_DEFAULTS[k]]
+    text = ", ".join(f"{k} {values[k]:g} {THROW_UNITS[k]}" for k in shown)
+    return wrap("release      ", text, width=SUMMARY_WIDTH)
+
+
+def wind_line(spec: WindSpec, state0) -> str:
+    line = f"wind         {spec.describe()}"
+    release = Throw.from_state(State.from_array(state0))
+    launch = float(release.launch_angle)
+    if spec.speed > 0 and math.isfinite(launch) and abs(launch) < 1.5:
+        # Components relative to the horizontal release heading, for a human reader.
+        relative = math.radians(spec.direction_deg) - float(release.heading)
+        along, across = spec.speed * math.cos(relative), spec.speed * math.sin(relative)
+        kind = "tailwind" if along >= 0 else "headwind"
+        side = "" if abs(across) < 0.005 else " from the right" if across > 0 else " from the left"
+        at = "" if spec.ref_height is None else f" at {spec.ref_height:g} m"
+        line += f"; {kind} {abs(along):.2f} m/s, crosswind{side} {abs(across):.2f} m/s{at}"
+    return wrap("", line, indent=13, width=SUMMARY_WIDTH)

@@ -1,0 +1,160 @@
+"""``frisbee demo``: the paper's two flights with both coefficient presets,
+compared with the numbers of the paper's section 4."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import (
+    COEFFICIENT_SETS,
+    FLIGHTS,
+    STATE_NAMES,
+    output_times,
+    paper_flight,
+    plot_path,
+    plot_states,
+    save_figure,
+    simulate,
+)
+from .._io import write_csv, write_text
+from ._common import (
+    PROG,
+    Formatter,
+    writing,
+)
+from ._help import RECONSTRUCTED_NOTE
+
+# The paper's section-4 numbers (None where the paper gives none).
+PAPER_SECTION4 = {
+    "fssh3": {"x_travel": 1.62, "drop": 1.04, "spin_change": -0.10},
+    "bffl8": {
+        "x_travel": 6.71,
+        "drop": 0.84,
+        "spin0": -37.1,
+        "spin1": -35.4,
+        "phi": 0.29,
+        "theta": -0.21,
+    },
+}
+
+
+DESCRIPTION = f"""\
+Simulate the paper's two flights (fssh3 for 0.5 s, bffl8 for 1.0 s, ground off, as in
+section 4) with both coefficient sets, table1 (as printed) and reconstructed, and compare
+them with the numbers of the paper's section 4.
+
+Writes into DIR: <flight>_<set>.csv (101 rows each: every 5 ms for fssh3, every 10 ms for
+bffl8, so that all runs of one set share one compiled solver), <flight>_states.png and
+<flight>_path.png (both sets overlaid), and summary.txt (the printed table).
+
+{RECONSTRUCTED_NOTE}
+"""
+
+
+def add(subparsers) -> None:
+    p = subparsers.add_parser(
+        "demo",
+        help="the paper's flights with both coefficient sets vs section 4",
+        description=DESCRIPTION,
+        formatter_class=Formatter,
+    )
+    p.add_argument(
+        "--out",
+        type=Path,
+        default=Path("frisbee-output"),
+        metavar="DIR",
+        help="output directory (default: frisbee-output)",
+    )
+    p.set_defaults(run=run)
+
+
+def _fmt(x, spec: str = ".2f") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def _demo_table(results) -> list[str]:
+    head = (
+        f"{'flight':<7}{'coefficients':<16}{'status':<15}{'x travel':>9}{'drop':>7}"
+        f"{'spin gamma_dot':>18}{'change':>8}{'phi':>7}{'theta':>7}"
+    )
+    lines = [head, f"{'':<38}{'[m]':>9}{'[m]':>7}{'[rad/s]':>18}{'':>8}{'[rad]':>7}{'[rad]':>7}"]
+    for flight_name in FLIGHTS:
+        paper = PAPER_SECTION4[flight_name]
+        s0, s1 = paper.get("spin0"), paper.get("spin1")
+        spin = f"{s0:.2f} -> {s1:.2f}" if s0 is not None else "-"
+        change = paper.get("spin_change")
+        if change is None and s0 is not None:
+            change = s1 / s0 - 1
+        prefix = "~" if "spin_change" in paper else ""
+        lines.append(
+            f"{flight_name:<7}{'paper (sec. 4)':<16}{'':<15}"
+            f"{_fmt(paper.get('x_travel')):>9}{_fmt(paper.get('drop')):>7}{spin:>18}"
+            f"{prefix + _fmt(change, '.1%'):>8}"
+            f"{_fmt(paper.get('phi')):>7}{_fmt(paper.get('theta')):>7}"
+        )
+        for which in COEFFICIENT_SETS:
+            y0, trajectory = results[flight_name, which]
+            y0 = dict(zip(STATE_NAMES, map(float, y0), strict=True))
+            y1 = dict(zip(STATE_NAMES, map(float, trajectory.y_final), strict=True))
+            spin = f"{y0['gamma_dot']:.2f} -> {y1['gamma_dot']:.2f}"
+            change = y1["gamma_dot"] / y0["gamma_dot"] - 1
+            label = which + ("*" if which == "reconstructed" else "")
+            lines.append(
+                f"{flight_name:<7}{label:<16}{trajectory.status_name:<15}"
+                f"{y1['x'] - y0['x']:>9.2f}{y0['z'] - y1['z']:>7.2f}{spin:>18}"
+                f"{change:>8.1%}{y1['phi']:>7.2f}{y1['theta']:>7.2f}"
+            )
+    lines.append(
+        "x travel = x(end) - x(0); drop = z(0) - z(end); change = gamma_dot(end)/gamma_dot(0) - 1."
+    )
+    lines.append("* " + RECONSTRUCTED_NOTE)
+    return lines
+
+
+def run(args) -> int:
+    out: Path = args.out
+    results = {}
+    for which in COEFFICIENT_SETS:
+        for flight_name in FLIGHTS:
+            flight = paper_flight(flight_name)
+            y0 = np.asarray(flight.state0.to_array(), float)
+            # 101 output times for both flights: one compiled solve per coefficient set.
+            ts = output_times(flight.duration, flight.duration / 100)
+            trajectory = simulate(
+                y0, flight.coefficients(which), t_end=flight.duration, ts=ts, ground=False
+            )
+            results[flight_name, which] = (y0, trajectory)
+
+    written = []
+    with writing(out):
+        for flight_name in FLIGHTS:
+            states = path = None
+            title = f"{flight_name}: Table 1 as printed vs the reconstruction (hypothesis)"
+            for which in COEFFICIENT_SETS:
+                _, trajectory = results[flight_name, which]
+                csv = out / f"{flight_name}_{which}.csv"
+                write_csv(csv, trajectory.rows())
+                written.append(csv.name)
+                label = which + (" (hypothesis)" if which == "reconstructed" else " (as printed)")
+                states = plot_states(trajectory, title=title, label=label, fig=states)
+                path = plot_path(trajectory, title=title, label=label, fig=path)
+            for kind, fig in (("states", states), ("path", path)):
+                name = f"{flight_name}_{kind}.png"
+                save_figure(fig, out / name)
+                written.append(name)
+        table = _demo_table(results)
+        write_text(out / "summary.txt", "\n".join(table) + "\n")
+        written.append("summary.txt")
+
+    print("\n".join(table))
+    print(f"wrote into {out}: {', '.join(written)}")
+    failed = [
+        f"{f} {w}: {t.status_name}"
+        for (f, w), (_, t) in results.items()
+        if t.status_name not in ("landed", "reached_t_end")
+    ]
+    if failed:
+        print(f"{PROG}: solve failed: {'; '.join(failed)}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,136 @@
+"""``frisbee discs``: the disc presets; its ``--help`` explains every coefficient
+and the coefficients file format."""
+
+import json
+from pathlib import Path
+
+from .. import (
+    ALL_COEFFICIENT_NAMES,
+    COEFFICIENT_NAMES,
+    DEFAULT_DISC,
+    DISC_PRESETS,
+    GENERAL_COEFFICIENT_NAMES,
+    OPTIONS,
+    disc_preset,
+    paper_flight,
+)
+from .._io import presets_summary, write_json
+from ._common import (
+    Formatter,
+    wrap,
+    writing,
+)
+
+# Meaning and unit of every coefficient and option, from the Coefficients docstring.
+COEFFICIENT_HELP = {
+    "C_lo": "lift coefficient at zero angle of attack [-]",
+    "C_la": "lift slope C_l_alpha [1/rad]",
+    "C_do": "drag coefficient at the drag minimum [-]",
+    "C_da": "quadratic drag coefficient C_d_alpha [1/rad^2]",
+    "C_Ma": "pitching-moment slope C_M_alpha [1/rad]; positive: nose-down with alpha",
+    "C_Ma_dot": "the paper's shared pitch and roll damping C_M_alpha' [s]; positive damps",
+    "C_Rg": "spin ('rolling Magnus') roll moment C_R_gamma [s; - with spin_scale sqrt(d/g)]",
+    "C_Nr": "spin-down; positive slows the spin [N m s with spin_down paper; - with "
+    "dynamic_pressure]",
+    "C_M0": "pitching moment at zero angle of attack [-]; positive: nose-down",
+    "C_Rp": "additional roll damping on the nondimensional roll rate sqrt(d/g) p_d [-]; "
+    "positive damps",
+    "C_Mq": "additional pitch damping on the nondimensional pitch rate sqrt(d/g) q_d [-]; "
+    "positive damps",
+}
+OPTION_HELP = {
+    "spin_scale": "the spin rate in the C_Rg term is multiplied by sigma: none (sigma = 1, as "
+    "printed) or sqrt(d/g) (sigma = sqrt(d/g) [s], Hummel's later nondimensionalisation; part "
+    "of the hypothetical section-4 reconstruction)",
+    "spin_down": "paper: M3 = -C_Nr omega3; dynamic_pressure: M3 = -q A d C_Nr sqrt(d/g) omega3",
+    "drag_min": "zero_alpha: C_d = C_do + C_da alpha^2 (as printed); zero_lift: C_d = C_do + "
+    "C_da (alpha - alpha0)^2 with the zero-lift angle alpha0 = -C_lo/C_la",
+    "magnus_rate": "the spin in the C_Rg term: gamma_dot (the Euler rate, as printed; not "
+    "invariant under a rotation of the throw about the vertical) or omega3 (the physical "
+    "spin phi' sin(theta) + gamma'; used by the general presets)",
+}
+
+
+def _discs_description() -> str:
+    coefficient_lines = [
+        wrap(f"  {name:<10}", COEFFICIENT_HELP[name]) for name in ALL_COEFFICIENT_NAMES
+    ]
+    option_lines = [
+        f"  {name:<12}{' | '.join(OPTIONS[name])} (default {OPTIONS[name][0]})\n"
+        + wrap(" " * 14, OPTION_HELP[name])
+        for name in OPTIONS
+    ]
+    example = json.dumps(
+        {n: float(getattr(paper_flight("bffl8").table1, n)) for n in COEFFICIENT_NAMES}
+    )
+    return f"""\
+List the disc presets of 'frisbee simulate --disc NAME': their source, caveats,
+coefficients and options.  --json PATH writes them as
+{{name: {{"source", "notes", "coefficients": {{...}}}}}}, where each "coefficients" object is
+a complete coefficients file: copy one into its own file to start from a preset.
+
+Coefficients (SI, our z-up frames: M1 about the flight direction d1, positive rolls the
+right edge down; M2 about d2 pointing left, positive is nose-down; q = rho V^2 / 2):
+{chr(10).join(coefficient_lines)}
+
+Options (static model choices; strings):
+{chr(10).join(option_lines)}
+
+Coefficients file (--disc PATH.json or --coefficients PATH.json): a JSON object with
+either
+  * exactly the paper's eight keys {" ".join(COEFFICIENT_NAMES)}
+    (Table 1 units), optionally with "spin_scale"; the general terms are then zero and
+    the other options at their defaults, i.e. the paper's model, e.g.
+{wrap("    ", example)}
+  * or the full general set: those eight plus {" ".join(GENERAL_COEFFICIENT_NAMES)}, optionally
+    with the options {", ".join(OPTIONS)}.
+Values are finite JSON numbers; a missing or unknown key is an error naming it.  A file
+is used with the paper's Table 2 disc (m 0.175 kg, I_a 0.00197 kg m^2, I_d 0.00138 kg m^2,
+d 0.269 m, A 0.057 m^2).
+"""
+
+
+def add(subparsers) -> None:
+    p = subparsers.add_parser(
+        "discs",
+        help="list the disc presets; --help explains every coefficient",
+        description=_discs_description(),
+        formatter_class=Formatter,
+    )
+    p.add_argument("--json", type=Path, metavar="PATH", help="write the presets as JSON")
+    p.set_defaults(run=run)
+
+
+def _preset_lines(preset) -> list[str]:
+    c, disc = preset.coefficients, preset.disc
+    values = c.as_dict()
+    paper = "  ".join(f"{n} {values[n]:.6g}" for n in COEFFICIENT_NAMES[:4])
+    paper2 = "  ".join(f"{n} {values[n]:.6g}" for n in COEFFICIENT_NAMES[4:])
+    general = "  ".join(f"{n} {values[n]:.6g}" for n in GENERAL_COEFFICIENT_NAMES)
+    options = "  ".join(f"{n} {v}" for n, v in c.options().items())
+    default = " (default without --flight)" if preset.name == DEFAULT_DISC else ""
+    return [
+        f"{preset.name}{default}",
+        wrap("  source        ", preset.source),
+        *([wrap("  notes         ", preset.notes)] if preset.notes else []),
+        f"  coefficients  {paper}",
+        f"                {paper2}",
+        f"                {general}",
+        f"  options       {options}",
+        f"  disc          m {float(disc.mass):g} kg, I_a {float(disc.I_axial):g} kg m^2, "
+        f"I_d {float(disc.I_diametral):g} kg m^2, d {float(disc.diameter):g} m, "
+        f"A {float(disc.area):g} m^2",
+    ]
+
+
+def run(args) -> int:
+    presets = [disc_preset(name) for name in DISC_PRESETS]
+    lines = []
+    for preset in presets:
+        lines += [*_preset_lines(preset), ""]
+    print("\n".join(lines[:-1]))
+    if args.json is not None:
+        with writing():
+            write_json(args.json, presets_summary(presets))
+        print(f"wrote {args.json}")
+    return 0

@@ -1,0 +1,189 @@
+"""``frisbee sensitivity``: one flight outcome and its gradient with respect to
+the 12 initial-state components and the 11 coefficients, or with
+``--relative`` the elasticities ∂ log f / ∂ log p."""
+
+import math
+import sys
+from pathlib import Path
+
+from .. import ALL_COEFFICIENT_NAMES, DEFAULT_DISC, STATE_NAMES, sensitivity
+from .._io import json_safe, write_json
+from ._common import (
+    DEFAULT_FLIGHT,
+    DEFAULT_TOL,
+    OUTCOME_CHOICES,
+    PROG,
+    CLIError,
+    Formatter,
+    add_environment_options,
+    add_model_options,
+    add_release_options,
+    add_solver_options,
+    add_t_end_option,
+    outcome_name,
+    wrap,
+    writing,
+)
+from ._help import (
+    ENVIRONMENT_HELP,
+    MODEL_HELP,
+    OUTCOME_UNITS,
+    OUTCOMES_HELP,
+    RECONSTRUCTED_NOTE,
+    RELEASE_FORMS_HELP,
+    STATE_UNITS,
+)
+from ._resolve import (
+    aero,
+    check_release_above_ground,
+    environment,
+    release,
+    release_line,
+    wind_line,
+)
+
+T_END = 30.0  # [s]: the latest landing time
+DEFAULT_DT = 0.02  # [s]: the output grid of max_height (outcomes' default)
+MAX_GRID = 100_000  # output-grid points (the gradient stores the whole grid)
+N_LARGEST = 6  # elasticities listed by size
+
+_INTRO = (
+    "The value of one flight outcome and its derivatives with respect to every "
+    "initial-state component (x ... gamma_dot) and every coefficient ("
+    + " ".join(ALL_COEFFICIENT_NAMES)
+    + "): one reverse-mode gradient through the solve, including the moving landing "
+    f"time.  The throw always runs to the ground (at most --t-end, default {T_END:g} s)."
+)
+DESCRIPTION = f"""\
+{wrap("", _INTRO)}
+
+Which throw:
+  --flight fssh3|bffl8  the paper's release state (Table 3) and coefficient row (table1), but
+                        with the ground ON and up to {T_END:g} s, so that it lands.
+  --state or --throw without --flight
+                        your release, with the disc --disc {DEFAULT_DISC} by default.
+  none of them          the same as --flight {DEFAULT_FLIGHT}.
+
+{RELEASE_FORMS_HELP}
+{MODEL_HELP}
+{ENVIRONMENT_HELP}
+{OUTCOMES_HELP}
+--relative: the elasticities (p / f) df/dp = d log f / d log p, the relative change of the
+outcome per relative change of p (dimensionless, so they can be compared across
+parameters); 'undefined' (JSON null) where p = 0 or f = 0.
+
+--json PATH writes {{"outcome": NAME, "value": f, "gradient": {{"state": {{x: ..., ...}},
+"coefficients": {{C_lo: ..., ...}}}}, "status": "landed"|"not_landed"|<failure>,
+"relative": true|false}} (with --relative the gradient holds the elasticities).
+
+Exit status: 0 success; 1 the throw did not land (or the solve failed; the JSON is still
+written) or an unwritable file; 2 bad arguments or inputs.
+"""
+
+
+def add(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sensitivity",
+        help="gradient of a flight outcome w.r.t. the release and every coefficient",
+        description=DESCRIPTION,
+        formatter_class=Formatter,
+    )
+    add_release_options(
+        p, f"one of the paper's flights (default without --state/--throw: {DEFAULT_FLIGHT})"
+    )
+    add_model_options(p)
+    p.add_argument(
+        "--of",
+        required=True,
+        type=outcome_name,
+        metavar=OUTCOME_CHOICES,
+        help="the outcome (see above)",
+    )
+    p.add_argument("--relative", action="store_true", help="elasticities d log f / d log p")
+    p.add_argument("--json", type=Path, metavar="PATH", help="write the result as JSON")
+    add_environment_options(p)
+    add_t_end_option(p, default=T_END, help=f"latest landing time [s] (default {T_END:g})")
+    add_solver_options(p, tol=DEFAULT_TOL, dt=DEFAULT_DT, dt_help="output grid of max_height [s]")
+    p.set_defaults(run=run)
+
+
+def _number(x: float | None) -> str:
+    return "undefined" if x is None else f"{x:.6g}"
+
+
+def _table(title, names, values, units, gradient, elasticity) -> list[str]:
+    head = f"  {title:<12}{'p':>14} {'':<6}{'df/dp':>14}"
+    if elasticity is not None:
+        head += f"{'elasticity':>14}"
+    lines = [head]
+    for name in names:
+        line = f"  {name:<12}{values[name]:>14.6g} {units.get(name, ''):<6}"
+        line += f"{_number(gradient[name]):>14}"
+        if elasticity is not None:
+            line += f"{_number(elasticity[name]):>14}"
+        lines.append(line)
+    return lines
+
+
+def run(args) -> int:
+    rel = release(args)
+    model = aero(args, rel.flight_name, rel.flight_mode)
+    env, environment_lines = environment(args)
+    check_release_above_ground(rel.state0)
+    n_grid = math.floor(args.t_end / args.dt) + 1
+    if n_grid > MAX_GRID:
+        raise CLIError(
+            f"argument --dt: {args.dt:g} s gives {n_grid} grid points over {args.t_end:g} s; "
+            f"at most {MAX_GRID} are allowed"
+        )
+    settings = dict(
+        dt=args.dt, t_end=args.t_end, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps
+    )
+    inputs = (args.of, rel.state0, model.coefficients, model.disc, env)
+    try:
+        grad = sensitivity(*inputs, **settings)
+        # Same shapes: the second call reuses the compiled gradient.
+        rela = sensitivity(*inputs, relative=True, **settings) if args.relative else None
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+
+    field, unit = grad.outcome, OUTCOME_UNITS.get(grad.outcome, "")
+    header = f"{rel.label}; {model.label}; ground on; t_end {args.t_end:g} s"
+    lines = [
+        header,
+        *([release_line(rel.throw)] if rel.throw is not None else []),
+        *model.lines,
+        *([wind_line(args.wind, rel.state0)] if args.wind is not None else []),
+        *environment_lines,
+        f"status       {grad.status}",
+        f"{field:<12} {grad.value:.6g} {unit}",
+        "",
+        f"derivatives df/dp of f = {field} [{unit} per unit of p]"
+        + ("; elasticities (p/f) df/dp [-]" if rela else ""),
+    ]
+    state_values = dict(zip(STATE_NAMES, map(float, rel.state0), strict=True))
+    coefficient_values = model.coefficients.as_dict()
+    el_state = rela.state if rela else None
+    el_coef = rela.coefficients if rela else None
+    lines += _table("state", STATE_NAMES, state_values, STATE_UNITS, grad.state, el_state)
+    lines += _table(
+        "coefficient", ALL_COEFFICIENT_NAMES, coefficient_values, {}, grad.coefficients, el_coef
+    )
+    if rela:
+        defined = {**rela.state, **rela.coefficients}
+        ranked = sorted(
+            ((n, e) for n, e in defined.items() if e is not None), key=lambda ne: -abs(ne[1])
+        )
+        lines.append("largest      " + ", ".join(f"{n} {e:+.3g}" for n, e in ranked[:N_LARGEST]))
+    if args.coefficients == "reconstructed":
+        lines.append("note: " + RECONSTRUCTED_NOTE)
+    print("\n".join(lines))
+
+    if args.json is not None:
+        with writing():
+            write_json(args.json, json_safe((rela or grad).as_json()))
+        print(f"wrote        {args.json}")
+    if grad.status != "landed":
+        print(f"{PROG}: solve failed: {grad.status}", file=sys.stderr)
+        return 1
+    return 0

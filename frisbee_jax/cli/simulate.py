@@ -1,0 +1,216 @@
+"""``frisbee simulate``: one throw; prints a summary and optionally writes the
+trajectory (CSV), a JSON summary and a figure."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import (
+    DEFAULT_DISC,
+    STATE_NAMES,
+    State,
+    Throw,
+    paper_flight,
+    plot_flight,
+    save_figure,
+    simulate,
+)
+from .._io import trajectory_summary, write_csv, write_json
+from ._common import (
+    DEFAULT_FLIGHT,
+    DEFAULT_TOL,
+    PROG,
+    CLIError,
+    Formatter,
+    add_environment_options,
+    add_model_options,
+    add_release_options,
+    add_solver_options,
+    add_t_end_option,
+    check_plot_path,
+    writing,
+)
+from ._help import (
+    ENVIRONMENT_HELP,
+    MODEL_HELP,
+    RECONSTRUCTED_NOTE,
+    RELEASE_FORMS_HELP,
+)
+from ._resolve import (
+    aero,
+    environment,
+    release,
+    release_line,
+    wind_line,
+)
+
+# Without --flight the run lasts until landing, or at most this long [s].
+FREE_T_END = 10.0
+DEFAULT_DT = 0.01
+MAX_OUTPUT_ROWS = 1_000_000
+
+DESCRIPTION = f"""\
+Simulate one throw of the Hubbard & Hummel model and print a short summary.
+
+Which throw:
+  --flight fssh3|bffl8  the paper's release state (Table 3), its coefficient row (table1)
+                        and the section-4 duration (fssh3 0.5 s, bffl8 1.0 s), with the
+                        ground OFF as in the paper (bffl8 ends slightly below z = 0).
+                        --state/--throw, --t-end, --disc/--coefficients and --ground
+                        override parts of it.
+  --state or --throw without --flight
+                        your release, with the disc --disc {DEFAULT_DISC} by default, the ground
+                        ON and --t-end {FREE_T_END:g} s by default: it simulates until landing.
+  none of them          the same as --flight {DEFAULT_FLIGHT}.
+
+{RELEASE_FORMS_HELP}
+{MODEL_HELP}
+{ENVIRONMENT_HELP}
+Outputs (written atomically; parent directories are created):
+  --csv     header t,{",".join(STATE_NAMES)};
+            one row per multiple of --dt from 0 to the end, and on landing a last row at
+            the exact landing time; numbers in full (round-trip) precision.
+  --json    {{"landed", "landing": {{"t", "x", "y"}} or null, "final_state": {{...}}, "status"}}
+  --plot    the state histories and the path (.png, .pdf or .svg).
+
+Units: SI, angles in rad (but --wind's direction in degrees), rates in rad/s; z up;
+(u, v, w) in the non-spinning frame B.
+Exit status: 0 success; 1 failed solve (files still written) or unwritable file;
+2 bad arguments or inputs.
+"""
+
+
+def add(subparsers) -> None:
+    p = subparsers.add_parser(
+        "simulate", help="simulate one throw", description=DESCRIPTION, formatter_class=Formatter
+    )
+    add_release_options(
+        p, f"one of the paper's flights (default without --state/--throw: {DEFAULT_FLIGHT})"
+    )
+    add_model_options(p)
+    add_t_end_option(
+        p,
+        default=None,
+        help=f"duration [s] (default: the flight's; {FREE_T_END:g} without --flight)",
+    )
+    ground = p.add_mutually_exclusive_group()
+    ground.add_argument(
+        "--no-ground",
+        dest="ground",
+        action="store_false",
+        default=None,
+        help="fly through z = 0 (default with --flight)",
+    )
+    ground.add_argument(
+        "--ground",
+        dest="ground",
+        action="store_true",
+        default=None,
+        help="stop at the exact landing z = 0 (default without --flight)",
+    )
+    add_environment_options(p)
+    add_solver_options(p, tol=DEFAULT_TOL, dt=DEFAULT_DT, dt_help="output spacing [s]")
+    p.add_argument("--csv", type=Path, metavar="PATH", help="write the trajectory as CSV")
+    p.add_argument("--json", type=Path, metavar="PATH", help="write a JSON summary")
+    p.add_argument("--plot", type=Path, metavar="PATH", help="write a figure (.png/.pdf/.svg)")
+    p.set_defaults(run=run)
+
+
+def _omega3(y) -> float:
+    # The spin rate about the disc axis, phi' sin(theta) + gamma' (the Throw's spin).
+    return float(Throw.from_state(State.from_array(np.asarray(y, float))).spin)
+
+
+def _summary_lines(trajectory, state0, header: str) -> list[str]:
+    y0 = [float(v) for v in state0]
+    yf = [float(v) for v in trajectory.y_final]
+    s0, sf = dict(zip(STATE_NAMES, y0, strict=True)), dict(zip(STATE_NAMES, yf, strict=True))
+    lines = [
+        header,
+        f"status       {trajectory.status_name} at t = {float(trajectory.t_final):.4g} s "
+        f"({int(trajectory.n_steps)} solver steps)",
+    ]
+    if bool(trajectory.landed):
+        lines.append(f"landing      x = {sf['x']:.4f} m, y = {sf['y']:.4f} m")
+    else:
+        lines.append(f"final point  x = {sf['x']:.4f} m, y = {sf['y']:.4f} m, z = {sf['z']:.4f} m")
+    lines += [
+        f"x travel     {sf['x'] - s0['x']:.4f} m (y drift {sf['y'] - s0['y']:.4f} m)",
+        f"drop         {s0['z'] - sf['z']:.4f} m (z {s0['z']:.4f} -> {sf['z']:.4f} m)",
+        f"spin         gamma_dot {s0['gamma_dot']:.4g} -> {sf['gamma_dot']:.4g} rad/s "
+        f"(spin rate omega3 {_omega3(y0):.4g} -> {_omega3(yf):.4g} rad/s)",
+        f"final angles phi = {sf['phi']:.4f} rad, theta = {sf['theta']:.4f} rad",
+    ]
+    return lines
+
+
+def run(args) -> int:
+    rel = release(args)
+    flight = paper_flight(rel.flight_name)
+    model = aero(args, rel.flight_name, rel.flight_mode)
+    env, environment_lines = environment(args)
+    ground = (not rel.flight_mode) if args.ground is None else args.ground
+    if args.t_end is not None:
+        t_end = args.t_end
+    else:
+        t_end = flight.duration if rel.flight_mode else FREE_T_END
+    n_rows = math.floor(t_end / args.dt) + 1
+    if n_rows > MAX_OUTPUT_ROWS:
+        raise CLIError(
+            f"argument --dt: {args.dt:g} s gives {n_rows} output rows over {t_end:g} s; "
+            f"at most {MAX_OUTPUT_ROWS} are allowed"
+        )
+    check_plot_path(args.plot)
+
+    try:
+        trajectory = simulate(
+            rel.state0,
+            model.coefficients,
+            model.disc,
+            env,
+            t_end=t_end,
+            dt=args.dt,
+            ground=ground,
+            rtol=args.rtol,
+            atol=args.atol,
+            max_steps=args.max_steps,
+        )
+    except ValueError as e:
+        hint = " (--no-ground)" if ground and "ground" in str(e) else ""
+        raise CLIError(f"{e}{hint}") from None
+
+    header = f"{rel.label}; {model.label}; ground {'on' if ground else 'off'}; t_end {t_end:g} s"
+    lines = _summary_lines(trajectory, rel.state0, header)
+    lines[1:1] = [
+        *([release_line(rel.throw)] if rel.throw is not None else []),
+        *model.lines,
+        *([wind_line(args.wind, rel.state0)] if args.wind is not None else []),
+        *environment_lines,
+    ]
+    if args.coefficients == "reconstructed":
+        lines.append("note: " + RECONSTRUCTED_NOTE)
+    print("\n".join(lines))
+
+    _write_outputs(args, trajectory, title=f"{PROG}: {header}")
+    if trajectory.status_name not in ("landed", "reached_t_end"):
+        print(f"{PROG}: solve failed: {trajectory.status_name}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _write_outputs(args, trajectory, *, title: str) -> None:
+    written = []
+    with writing():
+        if args.csv is not None:
+            write_csv(args.csv, trajectory.rows())
+            written.append(str(args.csv))
+        if args.json is not None:
+            write_json(args.json, trajectory_summary(trajectory))
+            written.append(str(args.json))
+        if args.plot is not None:
+            save_figure(plot_flight(trajectory, title=title), args.plot)
+            written.append(str(args.plot))
+    if written:
+        print("wrote        " + ", ".join(written))

@@ -1,0 +1,371 @@
+"""``frisbee sweep``: many throws at once, either a full grid over ``Throw`` fields
+(``--vary``) or the release states of a CSV file (``--states``), to a CSV of
+outcomes, a short summary and optionally a figure."""
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import jax.numpy as jnp
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
+
+from .. import DEFAULT_DISC, STATE_NAMES, THROW_FIELDS, Throw, save_figure, sweep
+from .._io import read_states_csv, write_table
+from ._common import (
+    OUTCOME_CHOICES,
+    PROG,
+    THROW_DEFAULTS,
+    THROW_UNITS,
+    CLIError,
+    Formatter,
+    add_environment_options,
+    add_model_options,
+    add_solver_options,
+    add_t_end_option,
+    check_plot_path,
+    finite_float,
+    outcome_name,
+    positive_int,
+    throw_fields,
+    wrap,
+    writing,
+)
+from ._help import (
+    ENVIRONMENT_HELP,
+    MODEL_HELP,
+    OUTCOME_UNITS,
+    OUTCOMES_HELP,
+    RECONSTRUCTED_NOTE,
+)
+from ._resolve import (
+    aero,
+    environment,
+)
+
+T_END = 30.0  # [s]
+DEFAULT_TOL = 1e-6  # sweep's: looser than simulate's 1e-8, for throughput
+DEFAULT_DT = 0.02  # [s]
+DEFAULT_CHUNK = 1024
+MAX_THROWS = 10_000_000
+OUTPUT_COLUMNS = ("t_land", "x_land", "y_land", "range", "max_height")
+
+_DEFAULTS = ", ".join(f"{k} {v:g}" for k, v in THROW_DEFAULTS.items())
+DESCRIPTION = f"""\
+Evaluate many throws at once (batched and compiled once, in chunks of --chunk-size, over
+every device JAX sees) and write one CSV row of outcomes per throw.
+
+Which throws (exactly one of):
+  --vary NAME=START:STOP:N  (repeatable)
+                        a full grid over the Throw fields NAME, each taking
+                        numpy.linspace(START, STOP, N); rows in C order of the fields in the
+                        order given (the first varies slowest).  Fields:
+{wrap(" " * 24, ", ".join(THROW_FIELDS) + ".")}
+                        --fixed NAME=VALUE[,NAME=VALUE...] (repeatable) sets others; the
+                        rest keep the Throw defaults:
+{wrap(" " * 24, _DEFAULTS + "; see 'frisbee simulate --help' for their meaning.")}
+  --states FILE.csv     release states, one per row: a header naming the 12 state columns
+                        {",".join(STATE_NAMES)}
+                        in any order (a 'frisbee simulate --csv' file without its t column),
+                        then numbers; a row with NaN is kept and marked invalid_input.
+
+{MODEL_HELP}
+  Without --disc/--coefficients: the disc {DEFAULT_DISC}; table1/reconstructed are the bffl8 row.
+
+{ENVIRONMENT_HELP}
+{OUTCOMES_HELP}
+Output CSV (--csv, written atomically): the input columns (the varied then the fixed
+fields, or the 12 state columns), then {",".join(OUTPUT_COLUMNS)},status
+with status landed, not_landed (still in the air at --t-end) or the solver's failure
+reason (e.g. invalid_input, max_steps_reached); one row per throw in input order, numbers
+in full (round-trip) precision.
+
+--plot PATH (.png, .pdf or .svg) shows --of (default range) over the throws that landed:
+a heat map with two varied fields (N > 1; other cells masked, the best marked), a line with
+one, otherwise a histogram.  The summary names the best throw (largest --of that landed).
+
+Exit status: 0 success, also when some throws did not land or failed (they are marked per
+row and counted); 1 an unwritable file; 2 bad arguments or inputs.
+"""
+
+_VARY_FORM = "NAME=START:STOP:N"
+
+
+def vary_spec(text: str) -> tuple[str, np.ndarray]:
+    """``NAME=START:STOP:N`` as ``(name, numpy.linspace(START, STOP, N))``."""
+    name, sep, spec = (s.strip() for s in text.partition("="))
+    parts = spec.split(":")
+    if not sep or len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {_VARY_FORM} (e.g. speed=10:16:3)")
+    if name not in THROW_FIELDS:
+        raise argparse.ArgumentTypeError(
+            f"unknown field {name!r}; expected one of {', '.join(THROW_FIELDS)}"
+        )
+    try:
+        start, stop = finite_float(parts[0]), finite_float(parts[1])
+    except argparse.ArgumentTypeError as e:
+        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    try:
+        n = int(parts[2])
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{name}: N {parts[2].strip()!r} is not an integer"
+        ) from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"{name}: N must be at least 1, got {n}")
+    return name, np.linspace(start, stop, n)
+
+
+def add(subparsers) -> None:
+    p = subparsers.add_parser(
+        "sweep",
+        help="many throws at once (a grid or a states file) to a CSV of outcomes",
+        description=DESCRIPTION,
+        formatter_class=Formatter,
+    )
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument(
+        "--vary", action="append", type=vary_spec, metavar=_VARY_FORM, help="a grid axis"
+    )
+    which.add_argument("--states", type=Path, metavar="FILE.csv", help="release states")
+    p.add_argument(
+        "--fixed",
+        action="append",
+        type=throw_fields,
+        metavar="NAME=VALUE[,...]",
+        help="a Throw field that is not varied (with --vary)",
+    )
+    add_model_options(
+        p,
+        disc_help=f"disc preset or coefficients file (default {DEFAULT_DISC})",
+        coefficients_help="paper coefficient set (the bffl8 row) or file; "
+        "'reconstructed' is a hypothesis, see above",
+    )
+    add_environment_options(p)
+    p.add_argument("--csv", type=Path, required=True, metavar="PATH", help="the outcomes CSV")
+    p.add_argument("--plot", type=Path, metavar="PATH", help="a figure of --of (.png/.pdf/.svg)")
+    p.add_argument(
+        "--of",
+        type=outcome_name,
+        default="range",
+        metavar=OUTCOME_CHOICES,
+        help="the outcome of the plot and the best throw (default range)",
+    )
+    p.add_argument(
+        "--chunk-size",
+        type=positive_int,
+        default=DEFAULT_CHUNK,
+        metavar="N",
+        help=f"throws per compiled call (default {DEFAULT_CHUNK})",
+    )
+    add_t_end_option(p, default=T_END, help=f"latest landing time [s] (default {T_END:g})")
+    add_solver_options(p, tol=DEFAULT_TOL, dt=DEFAULT_DT, dt_help="output grid of max_height [s]")
+    p.set_defaults(run=run)
+
+
+def _grid(args):
+    """(releases, input columns, varied axes) of ``--vary`` and ``--fixed``."""
+    varied: dict[str, np.ndarray] = {}
+    for name, axis in args.vary:
+        if name in varied:
+            raise CLIError(f"argument --vary: {name} is given twice")
+        varied[name] = axis
+    fixed: dict[str, float] = {}
+    for group in args.fixed or ():
+        for name, value in group.items():
+            if name in fixed:
+                raise CLIError(f"argument --fixed: {name} is given twice")
+            if name in varied:
+                raise CLIError(f"argument --fixed: {name} is also varied (--vary {name}=...)")
+            fixed[name] = value
+    n = math.prod(len(axis) for axis in varied.values())
+    if n > MAX_THROWS:
+        raise CLIError(f"argument --vary: the grid has {n} throws; at most {MAX_THROWS} allowed")
+    # C order: the first field given varies slowest.
+    mesh = np.meshgrid(*varied.values(), indexing="ij")
+    columns = {name: m.ravel() for name, m in zip(varied, mesh, strict=True)}
+    throws = Throw(**{k: jnp.asarray(v) for k, v in columns.items()}, **fixed)
+    columns |= {name: np.full(n, value) for name, value in fixed.items()}
+    return throws, columns, varied
+
+
+def _states(path: Path):
+    try:
+        states = read_states_csv(path)
+    except OSError as e:
+        raise CLIError(f"cannot read states file {str(path)!r}: {e.strerror or e}") from None
+    except UnicodeDecodeError:
+        raise CLIError(f"cannot read states file {str(path)!r}: not UTF-8 text") from None
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+    if len(states) > MAX_THROWS:
+        raise CLIError(f"states file {str(path)!r}: {len(states)} rows; at most {MAX_THROWS}")
+    return states, dict(zip(STATE_NAMES, states.T, strict=True))
+
+
+def _best(result, field):
+    """Index of the landed throw with the largest ``field``, or None."""
+    values = np.where(result.landed, result.outcomes[field], -np.inf)
+    if not result.landed.any():
+        return None
+    return int(np.argmax(values))
+
+
+def _axis_label(field: str) -> str:
+    return f"{field} [{THROW_UNITS[field]}]"
+
+
+def sweep_figure(result, field: str, columns, varied, *, title: str) -> Figure:
+    """The figure of ``--plot``: ``field`` over the throws that landed.
+
+    Two varied fields with more than one value: a heat map (pcolormesh) with the
+    other cells masked and the best landed cell marked; one: a line; otherwise
+    (or for a states file) a histogram.
+    """
+    landed = np.asarray(result.landed)
+    values = np.asarray(result.outcomes[field], dtype=float)
+    unit = OUTCOME_UNITS.get(field, "")
+    label = f"{field} [{unit}]"
+    axes = {k: a for k, a in (varied or {}).items() if len(a) > 1}
+    best = _best(result, field)
+    n_bad = int((~landed).sum())
+    fig = Figure(figsize=(7.0, 5.0), layout="constrained")
+    ax = fig.add_subplot()
+    fig.suptitle(f"{title}: {field}, {int(landed.sum())} of {len(landed)} landed")
+    if len(axes) == 2:
+        (xn, xa), (yn, ya) = axes.items()
+        shape = tuple(len(a) for a in varied.values())
+        keep = tuple(slice(None) if len(a) > 1 else 0 for a in varied.values())
+        grid = np.ma.masked_array(values.reshape(shape)[keep], ~landed.reshape(shape)[keep])
+        cmap = colormaps["viridis"].with_extremes(bad="0.85")
+        # The first field on x: rows of the C-ordered grid are x, so transpose.
+        mesh = ax.pcolormesh(xa, ya, grid.T, shading="nearest", cmap=cmap)
+        fig.colorbar(mesh, ax=ax, label=label)
+        ax.set(xlabel=_axis_label(xn), ylabel=_axis_label(yn))
+        if n_bad:
+            ax.plot([], [], "s", color="0.85", label=f"not landed or failed ({n_bad})")
+        if best is not None:
+            ax.plot(columns[xn][best], columns[yn][best], "*", ms=16, color="C3", mec="w",
+                    label=f"best {values[best]:.4g} {unit}")  # fmt: skip
+    elif len(axes) == 1:
+        ((xn, _),) = axes.items()
+        x = columns[xn]
+        ax.plot(x, np.where(landed, values, np.nan), "o-", label="landed")
+        if n_bad:
+            ax.plot(x[~landed], np.full(n_bad, 0.02), "x", color="C3",
+                    transform=ax.get_xaxis_transform(), label="not landed or failed")  # fmt: skip
+        if best is not None:
+            ax.plot(x[best], values[best], "*", ms=16, color="C3", mec="w",
+                    label=f"best {values[best]:.4g} {unit}")  # fmt: skip
+        ax.set(xlabel=_axis_label(xn), ylabel=label)
+        ax.grid(alpha=0.3)
+    else:
+        ax.hist(values[landed], bins=min(50, max(5, int(np.sqrt(landed.sum())))))
+        ax.set(xlabel=label, ylabel="throws")
+        ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+        if best is not None:
+            ax.axvline(values[best], color="C3", ls="--", label=f"best {values[best]:.4g} {unit}")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(loc="best", fontsize="small")
+    return fig
+
+
+def run(args) -> int:
+    if args.states is not None and args.fixed:
+        raise CLIError("argument --fixed: not allowed with argument --states")
+    check_plot_path(args.plot)
+    model = aero(args)
+    env, environment_lines = environment(args)
+    if args.states is not None:
+        releases, columns = _states(args.states)
+        varied = None
+        what = f"states from {args.states}"
+    else:
+        releases, columns, varied = _grid(args)
+        if len(varied) == 1:
+            ((name, axis),) = varied.items()
+            what = f"{len(axis)} values of {name}"
+        else:
+            shape = " x ".join(str(len(a)) for a in varied.values())
+            what = f"{shape} grid of {', '.join(varied)}"
+    n = len(next(iter(columns.values())))
+
+    start = time.perf_counter()
+    try:
+        result = sweep(
+            releases,
+            model.coefficients,
+            model.disc,
+            env,
+            chunk_size=args.chunk_size,
+            dt=args.dt,
+            t_end=args.t_end,
+            rtol=args.rtol,
+            atol=args.atol,
+            max_steps=args.max_steps,
+            progress=True,
+        )
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+    labels = result.labels
+
+    header = (*columns, *OUTPUT_COLUMNS, "status")
+    inputs = np.column_stack(list(columns.values()))
+    outputs = np.column_stack([result.outcomes[c] for c in OUTPUT_COLUMNS])
+    rows = ((*inputs[i].tolist(), *outputs[i].tolist(), labels[i]) for i in range(n))
+    written = []
+    with writing():
+        write_table(args.csv, header, rows)
+        written.append(str(args.csv))
+        if args.plot is not None:
+            save_figure(sweep_figure(result, args.of, columns, varied, title=what), args.plot)
+            written.append(str(args.plot))
+
+    counts: dict[str, int] = {}
+    for label in labels:
+        counts[label] = counts.get(label, 0) + 1
+    landed, not_landed = counts.pop("landed", 0), counts.pop("not_landed", 0)
+    failed = sum(counts.values())
+    reasons = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+    unit = OUTCOME_UNITS.get(args.of, "")
+    lines = [
+        f"sweep        {n} throws: {what}",
+        f"model        {model.label}; t_end {args.t_end:g} s; rtol {args.rtol:g}, "
+        f"atol {args.atol:g}",
+        *model.lines,
+        *([f"wind         {args.wind.describe()}"] if args.wind is not None else []),
+        *environment_lines,
+        f"status       {landed} landed, {not_landed} not_landed, {failed} failed"
+        + (f" ({reasons})" if failed else ""),
+    ]
+    best = _best(result, args.of)
+    if best is None:
+        lines.append(f"best {args.of:<8}- (no throw landed)")
+    else:
+        shown = list(varied) if varied is not None else list(STATE_NAMES)
+        at = ", ".join(f"{k} {columns[k][best]:.6g}" for k in shown)
+        lines.append(
+            wrap(
+                f"best {args.of:<8}",
+                f"{result.outcomes[args.of][best]:.6g} {unit} at row {best + 1}: {at}",
+                indent=13,
+                width=100,
+            )
+        )
+    if args.coefficients == "reconstructed":
+        lines.append(wrap("note: ", RECONSTRUCTED_NOTE, indent=6, width=100))
+    lines += [
+        f"time         {result.seconds:.1f} s for the sweep ({result.n_chunks} chunk(s) of "
+        f"{result.chunk_size} on {result.n_devices} device(s)), "
+        f"{time.perf_counter() - start:.1f} s in all",
+        "wrote        " + ", ".join(written),
+    ]
+    print("\n".join(lines))
+    if failed:
+        message = f"{PROG}: {failed} of {n} throws failed ({reasons}); see the status column"
+        print(message, file=sys.stderr)
+    return 0

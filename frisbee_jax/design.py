@@ -1,0 +1,386 @@
+"""Throw design by gradient descent through the solver, with optax.
+
+The design variables are :class:`~frisbee_jax.Throw` fields.  Each free field f
+lives in bounds [lo, hi] through the smooth reparametrisation
+
+    f = lo + (hi − lo) · sigmoid(z),   z ∈ ℝ,
+
+so the optimiser works on unconstrained z and a bound is approached smoothly,
+never by clipping a gradient to zero.  Fixed fields keep their values exactly.
+
+:func:`design_throw` runs several random starts at once (``jax.vmap`` of one
+jitted optax update step), each start minimising ``objective.loss``.  A start
+whose flight fails (did not land, hit a solver limit, or produced a non-finite
+loss or gradient) is frozen and marked; it can never be the reported optimum.
+It stops when every live start has stopped improving (relative change of its
+best loss below ``tol`` over ``patience`` steps) or after ``steps`` steps.  The
+result is re-simulated with :func:`~frisbee_jax.simulate` and checked against a
+random search with the same number of simulations inside the same bounds.
+
+Default bounds (a strong human thrower): speed 5–30 m/s, launch angle, heading,
+nose and roll within ±0.8 rad, spin −150 to 150 rad/s (either hand), release
+height 0.5–2 m.
+"""
+
+import dataclasses
+import functools
+import math
+import sys
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from .objectives import Objective
+from .outcomes import OUTCOME_NAMES, flight_outcomes, outcome_status_label
+from .parameters import Disc, Environment
+from .simulation import LANDED, simulate
+from .state import STATE_NAMES
+from .throw import THROW_FIELDS, Throw
+
+__all__ = ["DEFAULT_BOUNDS", "DESIGN_FIELDS", "DesignResult", "design_throw"]
+
+DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
+    "speed": (5.0, 30.0),
+    "launch_angle": (-0.8, 0.8),
+    "heading": (-0.8, 0.8),
+    "nose": (-0.8, 0.8),
+    "roll": (-0.8, 0.8),
+    "spin": (-150.0, 150.0),
+    "height": (0.5, 2.0),
+}
+"""Default bounds of the design variables [SI units]."""
+
+DESIGN_FIELDS: tuple[str, ...] = tuple(DEFAULT_BOUNDS)
+"""The Throw fields that are free by default."""
+
+_FAILED_LOSS = 1e30
+
+
+@dataclasses.dataclass(frozen=True)
+class DesignResult:
+    """The outcome of :func:`design_throw`.
+
+    Attributes:
+        objective: the objective's name.
+        value: the objective's value at the optimum (natural units; for a
+            combined objective, the loss).
+        loss: the minimised loss at the optimum.
+        throw: ``{field: value}`` of the designed release.
+        state0: ``{state name: value}`` of its 12-state.
+        outcome: ``{outcome: value}`` of the re-simulated flight, plus the
+            objective's report (e.g. ``time_inside_exact`` for hover).
+        status: ``"landed"`` when a valid optimum was found, else the reason.
+        history: best loss over all live starts after each step.
+        start_losses: final best loss of each start (inf for a failed start).
+        start_status: per start, ``"ok"`` or why it was frozen.
+        random_search_best: ``{"value", "loss", "throw", "n"}`` of the random search.
+        steps: steps taken; seconds: wall time [s].
+    """
+
+    objective: str
+    value: float
+    loss: float
+    throw: dict
+    state0: dict
+    outcome: dict
+    status: str
+    history: list
+    start_losses: list
+    start_status: list
+    random_search_best: dict | None
+    steps: int
+    seconds: float
+
+    def as_json(self) -> dict:
+        return {
+            "objective": self.objective,
+            "value": self.value,
+            "loss": self.loss,
+            "throw": self.throw,
+            "state0": self.state0,
+            "outcome": self.outcome,
+            "random_search_best": self.random_search_best,
+            "history": self.history,
+            "status": self.status,
+            "start_losses": self.start_losses,
+            "start_status": self.start_status,
+            "steps": self.steps,
+            "seconds": self.seconds,
+        }
+
+
+def _check_design(free, fixed, bounds):
+    unknown = [f for f in [*free, *fixed, *bounds] if f not in THROW_FIELDS]
+    if unknown:
+        raise ValueError(f"unknown Throw field(s) {', '.join(unknown)}; expected {THROW_FIELDS}")
+    both = sorted(set(free) & set(fixed))
+    if both:
+        raise ValueError(f"field(s) {', '.join(both)} cannot be both free and fixed")
+    if not free:
+        raise ValueError("nothing to design: no free field")
+    for f in free:
+        if f not in bounds:
+            raise ValueError(f"free field {f} needs bounds (no default for it)")
+        lo, hi = bounds[f]
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"bounds of {f} must be finite with lo < hi, got {lo}:{hi}")
+
+
+def _make_throw(z, free, fixed, bounds, dtype):
+    values = {name: jnp.asarray(v, dtype) for name, v in fixed.items()}
+    for i, name in enumerate(free):
+        lo, hi = bounds[name]
+        values[name] = lo + (hi - lo) * jax.nn.sigmoid(z[i])
+    return Throw(**values)
+
+
+def design_throw(
+    objective: Objective,
+    coefficients,
+    disc: Disc | None = None,
+    environment: Environment | None = None,
+    *,
+    free=None,
+    fixed: dict | None = None,
+    bounds: dict | None = None,
+    starts: int = 8,
+    steps: int = 150,
+    optimizer: optax.GradientTransformation | None = None,
+    learning_rate: float = 0.1,
+    tol: float = 1e-10,
+    patience: int = 10,
+    seed: int = 0,
+    dt: float = 0.05,
+    t_end: float = 20.0,
+    rtol: float = 1e-6,
+    atol: float = 1e-6,
+    max_steps: int = 4096,
+    random_search: bool = True,
+    progress=True,
+) -> DesignResult:
+    """Designs a release that minimises ``objective.loss`` by multi-start gradient descent.
+
+    Args:
+        objective: what to optimise (``objectives.py``).
+        coefficients, disc, environment: the model.
+        free: Throw fields to optimise (default :data:`DESIGN_FIELDS` minus ``fixed``).
+        fixed: ``{field: value}`` held fixed; other non-free fields take the
+            :class:`~frisbee_jax.Throw` defaults.
+        bounds: ``{field: (lo, hi)}`` overriding :data:`DEFAULT_BOUNDS`.
+        starts: number of random starts optimised together (vmap).
+        steps: step budget.
+        optimizer: any optax gradient transformation; default Adam (b2 = 0.9) with
+            a cosine decay of ``learning_rate`` (in the unconstrained z) over ``steps``.
+        tol, patience: convergence test (relative improvement of each start's best
+            loss below ``tol`` over ``patience`` steps).
+        seed: random seed of the starts and of the random search.
+        dt, t_end, rtol, atol, max_steps: simulation settings.
+        random_search: also evaluate ``starts × steps taken`` random releases in
+            the same bounds (with :func:`~frisbee_jax.sweep`'s machinery).
+        progress: print progress to stderr (or a callable ``progress(step, best)``).
+
+    Raises:
+        ValueError: for unknown fields, a field both free and fixed, bad bounds.
+    """
+    start_time = time.perf_counter()
+    disc = Disc() if disc is None else disc
+    environment = Environment() if environment is None else environment
+    fixed = dict(fixed or {})
+    bounds = {**DEFAULT_BOUNDS, **(bounds or {})}
+    if free is None:
+        free = tuple(f for f in DESIGN_FIELDS if f not in fixed)
+    free = tuple(free)
+    _check_design(free, fixed, bounds)
+    dtype = jnp.result_type(float)
+    settings = (float(t_end), float(dt), float(rtol), float(atol), int(max_steps))
+    if optimizer is None:
+        optimizer = _default_optimizer(float(learning_rate), int(steps))
+    fixed_names = tuple(sorted(fixed))
+    bounds_key = tuple((f, tuple(map(float, bounds[f]))) for f in free)
+    run_step, evaluate = _builders(objective, free, fixed_names, bounds_key, settings, optimizer)
+    fixed_values = jnp.asarray([float(fixed[f]) for f in fixed_names], dtype)
+    model = (coefficients, disc, environment, fixed_values.reshape(len(fixed_names)))
+    model = jax.tree.map(lambda x: jnp.asarray(x, dtype), model)
+
+    rng = np.random.default_rng(seed)
+    u = rng.uniform(0.1, 0.9, size=(starts, len(free)))
+    z = jnp.asarray(np.log(u / (1 - u)), dtype)
+    opt_state = jax.vmap(optimizer.init)(z)
+    best_loss = jnp.full((starts,), jnp.inf, dtype)
+    best_z = z
+    alive = jnp.ones((starts,), bool)
+    frozen_status = [None] * starts
+    history, recent = [], []
+    show = _progress(progress, steps)
+    n_taken = 0
+    for i in range(steps):
+        z, opt_state, best_loss, best_z, ok, status = run_step(
+            z, opt_state, best_loss, best_z, alive, model
+        )
+        n_taken = i + 1
+        ok_np, status_np = np.asarray(ok), np.asarray(status)
+        for k in range(starts):
+            if frozen_status[k] is None and not ok_np[k]:
+                code = int(status_np[k])
+                frozen_status[k] = (
+                    "non-finite loss or gradient" if code == LANDED else outcome_status_label(code)
+                )
+        alive = jnp.asarray(ok_np)
+        bl = np.asarray(best_loss)
+        best = float(np.min(bl)) if np.any(np.isfinite(bl)) else float("inf")
+        history.append(best)
+        show(i + 1, best)
+        recent.append(bl.copy())
+        if len(recent) > patience:
+            old = recent.pop(0)
+            live = np.asarray(alive) & np.isfinite(bl)
+            if not live.any():
+                break
+            change = np.abs(old[live] - bl[live]) / np.maximum(np.abs(bl[live]), 1e-12)
+            if np.all(change < tol):
+                break
+
+    bl = np.asarray(best_loss)
+    start_status = [s if s is not None else "ok" for s in frozen_status]
+    valid = np.isfinite(bl) & (bl < _FAILED_LOSS)
+    rs = None
+    if random_search:
+        rs = _random_search(evaluate, model, free, bounds, starts * n_taken, seed)
+    if not valid.any():
+        return DesignResult(
+            objective=objective.name, value=float("nan"), loss=float("nan"), throw={}, state0={},
+            outcome={}, status="no start produced a valid flight", history=history,
+            start_losses=[float("inf")] * starts, start_status=start_status,
+            random_search_best=rs, steps=n_taken, seconds=time.perf_counter() - start_time,
+        )  # fmt: skip
+    k = int(np.argmin(np.where(valid, bl, np.inf)))
+    throw = _make_throw(best_z[k], free, fixed, bounds, dtype)
+    y0 = throw.to_state().to_array()
+    t_end_, dt_, rtol_, atol_, max_steps_ = settings
+    traj = simulate(
+        y0, coefficients, disc, environment,
+        t_end=t_end_, dt=dt_, ground=True, rtol=rtol_, atol=atol_, max_steps=max_steps_,
+    )  # fmt: skip
+    out = flight_outcomes(traj, y0)
+    outcome = {name: float(getattr(out, name)) for name in OUTCOME_NAMES}
+    outcome.update(objective.report(traj, y0))
+    return DesignResult(
+        objective=objective.name,
+        value=float(objective.value(traj, y0)),
+        loss=float(objective.loss(traj, y0)),
+        throw=throw.as_dict(),
+        state0={n: float(v) for n, v in zip(STATE_NAMES, y0, strict=True)},
+        outcome=outcome,
+        status=outcome_status_label(traj.status),
+        history=history,
+        start_losses=[float(x) if v else float("inf") for x, v in zip(bl, valid, strict=True)],
+        start_status=start_status,
+        random_search_best=rs,
+        steps=n_taken,
+        seconds=time.perf_counter() - start_time,
+    )
+
+
+def _random_search(evaluate, model, free, bounds, n, seed, chunk=256):
+    """Best of ``n`` uniformly random releases in the bounds (same simulations)."""
+    rng = np.random.default_rng(seed + 1)
+    u = rng.uniform(1e-6, 1 - 1e-6, size=(n, len(free)))
+    zs = jnp.asarray(np.log(u / (1 - u)))
+    size = min(chunk, n)
+    pad = (-n) % size
+    zs_p = jnp.concatenate([zs, jnp.repeat(zs[:1], pad, axis=0)])
+    losses, values = [], []
+    for i in range(0, n + pad, size):
+        lo, va = evaluate(zs_p[i : i + size], model)
+        losses.append(np.asarray(lo))
+        values.append(np.asarray(va))
+    losses = np.concatenate(losses)[:n]
+    values = np.concatenate(values)[:n]
+    if not np.isfinite(losses).any():
+        return {"value": None, "loss": None, "throw": None, "n": n}
+    k = int(np.argmin(losses))
+    throw = {}
+    for i, name in enumerate(free):
+        lo, hi = bounds[name]
+        throw[name] = float(lo + (hi - lo) * u[k, i])
+    return {"value": float(values[k]), "loss": float(losses[k]), "throw": throw, "n": n}
+
+
+@functools.lru_cache(maxsize=16)
+def _default_optimizer(learning_rate, steps):
+    # b2 = 0.9 instead of Adam's 0.999: through the sigmoid reparametrisation the
+    # gradients shrink by orders of magnitude as a start nears an optimum close to
+    # a bound, and a long second-moment memory then stalls the steps (measured: the
+    # drag-free range optimum is reached to 6e-10 with b2 = 0.9, 2e-4 with 0.999).
+    schedule = optax.cosine_decay_schedule(learning_rate, max(steps, 1), 0.05)
+    return optax.adam(schedule, b2=0.9)
+
+
+@functools.lru_cache(maxsize=16)
+def _builders(objective, free, fixed_names, bounds_key, settings, optimizer):
+    """The jitted, vmapped update step and evaluation of one design problem.  Cached,
+    so designs of the same structure (new model values) do not recompile."""
+    bounds = dict(bounds_key)
+    t_end, dt, rtol, atol, max_steps = settings
+
+    def flight(z, model):
+        coefficients, disc, environment, fixed_values = model
+        fixed = dict(zip(fixed_names, fixed_values, strict=True))
+        throw = _make_throw(z, free, fixed, bounds, z.dtype)
+        y0 = throw.to_state().to_array()
+        traj = simulate(
+            y0, coefficients, disc, environment,
+            t_end=t_end, dt=dt, ground=True, rtol=rtol, atol=atol, max_steps=max_steps,
+        )  # fmt: skip
+        return traj, y0
+
+    def loss_fn(z, model):
+        traj, y0 = flight(z, model)
+        return objective.loss(traj, y0), traj.status
+
+    def step(z, opt_state, best_loss, best_z, alive, model):
+        (loss, status), grad = jax.value_and_grad(loss_fn, has_aux=True)(z, model)
+        ok = alive & (status == LANDED) & jnp.isfinite(loss) & jnp.all(jnp.isfinite(grad))
+        grad = jnp.where(ok, grad, 0.0)
+        updates, new_state = optimizer.update(grad, opt_state, z)
+        new_z = jnp.where(ok, optax.apply_updates(z, updates), z)
+        new_state = jax.tree.map(lambda a, b: jnp.where(ok, a, b), new_state, opt_state)
+        better = ok & (loss < best_loss)
+        return (
+            new_z,
+            new_state,
+            jnp.where(better, loss, best_loss),
+            jnp.where(better, z, best_z),
+            ok,
+            status,
+        )
+
+    def evaluate(z, model):
+        traj, y0 = flight(z, model)
+        loss = objective.loss(traj, y0)
+        ok = (traj.status == LANDED) & jnp.isfinite(loss)
+        return jnp.where(ok, loss, jnp.inf), jnp.where(ok, objective.value(traj, y0), jnp.nan)
+
+    run_step = jax.jit(jax.vmap(step, in_axes=(0, 0, 0, 0, 0, None)))
+    run_eval = jax.jit(jax.vmap(evaluate, in_axes=(0, None)))
+    return run_step, run_eval
+
+
+def _progress(enabled, steps):
+    if not enabled:
+        return lambda i, best: None
+    if callable(enabled):
+        return enabled
+    tty = sys.stderr.isatty()
+
+    def show(i, best):
+        line = f"design step {i}/{steps}: best loss {best:.6g}"
+        if tty:
+            print("\r" + line, end="", file=sys.stderr, flush=True)
+        elif i == 1 or i % max(1, steps // 10) == 0:
+            print(line, file=sys.stderr, flush=True)
+
+    return show

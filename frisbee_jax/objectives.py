@@ -1,0 +1,250 @@
+"""Objectives for throw design: differentiable scalars of a flight.
+
+An objective is a small static `equinox.Module` (its parameters are plain
+Python floats, so it is hashable and part of the compilation key) with
+
+* ``value(trajectory, y0) -> scalar`` in natural units (metres, radians, seconds),
+* ``sense``: ``"max"`` or ``"min"``,
+* ``loss(trajectory, y0) = −value`` (``max``) or ``value`` (``min``): what the
+  optimiser minimises,
+* ``report(trajectory, y0) -> dict``: extra, non-differentiable diagnostics.
+
+Objectives combine: ``a + b`` and ``2.0 * a`` give a :class:`Combined` loss
+``Σ w_i loss_i``, and :class:`Constraint` adds a quadratic penalty on any outcome
+(``OUTCOME_NAMES``).  Formulas (outcomes as in ``outcomes.py``):
+
+* :class:`Range` — maximise ``range``;
+* :class:`Target` — minimise ``(x_land − x)² + (y_land − y)²`` [m²], plus
+  ``w_t (t_land − T)²`` [s², weighted by ``time_weight`` m²/s²] with a flight time T;
+* :class:`Curve` — maximise ``s · heading_change`` with s = +1 (left) or −1
+  (right), optionally with the penalty ``w (max(0, R_min − range))²`` for a minimum
+  range R_min;
+* :class:`Hover` — maximise the smooth time inside the region
+  ``{horizontal distance to (x, y) ≤ R, z ≥ z_min}`` before landing:
+  ``∫ σ((R − r)/ε_r) σ((z − z_min)/ε_z) dt`` on the output grid (trapezoid rule,
+  σ the logistic function, ε_r = 0.05 R and ε_z = 0.05 m by default); its report
+  gives the exact time inside (from the grid, with crossings located linearly).
+
+The S-curve (turn one way, then the other) is not offered: on a fixed output grid
+the split point of the two turns is a non-differentiable choice, and we found no
+formulation that is both smooth and well posed.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from .outcomes import OUTCOME_NAMES, flight_outcomes
+
+__all__ = ["Objective", "Range", "Target", "Curve", "Hover", "Combined", "Constraint"]
+
+
+class Objective(eqx.Module):
+    """Base class; subclasses define ``value`` and ``sense``."""
+
+    def value(self, trajectory, y0):
+        raise NotImplementedError
+
+    @property
+    def sense(self) -> str:
+        return "max"
+
+    @property
+    def name(self) -> str:
+        return type(self).__name__.lower()
+
+    def loss(self, trajectory, y0):
+        v = self.value(trajectory, y0)
+        return -v if self.sense == "max" else v
+
+    def report(self, trajectory, y0) -> dict:
+        return {}
+
+    def __add__(self, other):
+        return Combined(((1.0, self), (1.0, other)))
+
+    def __rmul__(self, weight):
+        return Combined(((float(weight), self),))
+
+
+class Range(Objective):
+    """Maximise the horizontal distance from release to landing [m]."""
+
+    def value(self, trajectory, y0):
+        return flight_outcomes(trajectory, y0).range
+
+
+class Target(Objective):
+    """Land at (x, y) [m], optionally after ``flight_time`` [s].
+
+    Attributes:
+        x, y: target landing point [m].
+        flight_time: target time aloft [s], or None.
+        time_weight: weight of the time error [m²/s²].
+    """
+
+    x: float = eqx.field(static=True)
+    y: float = eqx.field(static=True)
+    flight_time: float | None = eqx.field(default=None, static=True)
+    time_weight: float = eqx.field(default=10.0, static=True)
+
+    @property
+    def sense(self):
+        return "min"
+
+    def value(self, trajectory, y0):
+        o = flight_outcomes(trajectory, y0)
+        miss = (o.x_land - self.x) ** 2 + (o.y_land - self.y) ** 2
+        if self.flight_time is not None:
+            miss = miss + self.time_weight * (o.t_land - self.flight_time) ** 2
+        return miss
+
+    def report(self, trajectory, y0):
+        o = flight_outcomes(trajectory, y0)
+        return {"miss_distance": float(jnp.hypot(o.x_land - self.x, o.y_land - self.y))}
+
+
+class Curve(Objective):
+    """Maximise the heading change to the left or right [rad].
+
+    Attributes:
+        direction: ``"left"`` (counter-clockwise from above) or ``"right"``.
+        min_range: minimum range [m], enforced by a quadratic penalty, or None.
+        range_weight: penalty weight [rad²/m²].
+    """
+
+    direction: str = eqx.field(default="left", static=True)
+    min_range: float | None = eqx.field(default=None, static=True)
+    range_weight: float = eqx.field(default=1.0, static=True)
+
+    def __check_init__(self):
+        if self.direction not in ("left", "right"):
+            raise ValueError(f"direction must be 'left' or 'right', got {self.direction!r}")
+
+    def value(self, trajectory, y0):
+        o = flight_outcomes(trajectory, y0)
+        s = 1.0 if self.direction == "left" else -1.0
+        v = s * o.heading_change
+        if self.min_range is not None:
+            v = v - self.range_weight * jnp.maximum(0.0, self.min_range - o.range) ** 2
+        return v
+
+
+def _region_weights(trajectory, x, y, radius, z_min, eps_r, eps_z):
+    valid = jnp.isfinite(trajectory.ts) & (trajectory.ts <= trajectory.t_final)
+    ys = jnp.where(valid[:, None], trajectory.ys, trajectory.y_final)
+    r = jnp.hypot(ys[:, 0] - x, ys[:, 1] - y)
+    inside = jax.nn.sigmoid((radius - r) / eps_r) * jax.nn.sigmoid((ys[:, 2] - z_min) / eps_z)
+    return jnp.where(valid, inside, 0.0), valid
+
+
+class Hover(Objective):
+    """Maximise the time spent within ``radius`` of (x, y) at z ≥ ``z_min`` [s].
+
+    Attributes:
+        x, y: centre of the region [m].
+        radius: horizontal radius R [m].
+        z_min: lowest height counted [m].
+        eps_r: smoothing width of the radial edge [m] (default 0.05 R).
+        eps_z: smoothing width of the floor [m].
+    """
+
+    x: float = eqx.field(static=True)
+    y: float = eqx.field(static=True)
+    radius: float = eqx.field(static=True)
+    z_min: float = eqx.field(default=0.5, static=True)
+    eps_r: float | None = eqx.field(default=None, static=True)
+    eps_z: float = eqx.field(default=0.05, static=True)
+
+    def __check_init__(self):
+        if not self.radius > 0:
+            raise ValueError(f"radius must be positive, got {self.radius}")
+
+    def _weights(self, trajectory):
+        eps_r = self.eps_r if self.eps_r is not None else 0.05 * self.radius
+        return _region_weights(
+            trajectory, self.x, self.y, self.radius, self.z_min, eps_r, self.eps_z
+        )
+
+    def value(self, trajectory, y0):
+        w, valid = self._weights(trajectory)
+        ts = jnp.where(valid, trajectory.ts, trajectory.t_final)
+        return jnp.sum(0.5 * (w[1:] + w[:-1]) * (ts[1:] - ts[:-1]))
+
+    def report(self, trajectory, y0):
+        rows = trajectory.rows()
+        t, pos = rows[:, 0], rows[:, 1:4]
+        g = np.minimum(self.radius - np.hypot(pos[:, 0] - self.x, pos[:, 1] - self.y),
+                       pos[:, 2] - self.z_min)  # fmt: skip
+        inside = 0.0
+        for k in range(len(t) - 1):
+            a, b = g[k], g[k + 1]
+            if a >= 0 and b >= 0:
+                inside += t[k + 1] - t[k]
+            elif a >= 0 or b >= 0:  # one crossing, located linearly
+                frac = a / (a - b) if a >= 0 else b / (b - a)
+                inside += frac * (t[k + 1] - t[k])
+        return {"time_inside_exact": float(inside)}
+
+
+class Constraint(Objective):
+    """A quadratic penalty ``weight · max(0, violation)²`` on an outcome.
+
+    Attributes:
+        outcome: one of ``OUTCOME_NAMES``.
+        lower, upper: bounds on the outcome (either may be None).
+        weight: penalty weight.
+    """
+
+    outcome: str = eqx.field(static=True)
+    lower: float | None = eqx.field(default=None, static=True)
+    upper: float | None = eqx.field(default=None, static=True)
+    weight: float = eqx.field(default=10.0, static=True)
+
+    def __check_init__(self):
+        if self.outcome not in OUTCOME_NAMES:
+            raise ValueError(f"unknown outcome {self.outcome!r}; expected one of {OUTCOME_NAMES}")
+
+    @property
+    def sense(self):
+        return "min"
+
+    def value(self, trajectory, y0):
+        v = getattr(flight_outcomes(trajectory, y0), self.outcome)
+        p = 0.0
+        if self.lower is not None:
+            p = p + jnp.maximum(0.0, self.lower - v) ** 2
+        if self.upper is not None:
+            p = p + jnp.maximum(0.0, v - self.upper) ** 2
+        return self.weight * p
+
+
+class Combined(Objective):
+    """A weighted sum of losses, ``Σ w_i loss_i`` (minimised)."""
+
+    terms: tuple = eqx.field(static=True)
+
+    @property
+    def sense(self):
+        return "min"
+
+    @property
+    def name(self):
+        return " + ".join(f"{w:g}*{o.name}" for w, o in self.terms)
+
+    def value(self, trajectory, y0):
+        return sum(w * o.loss(trajectory, y0) for w, o in self.terms)
+
+    def report(self, trajectory, y0):
+        out = {}
+        for _, o in self.terms:
+            out.update(o.report(trajectory, y0))
+        return out
+
+    def __add__(self, other):
+        terms = other.terms if isinstance(other, Combined) else ((1.0, other),)
+        return Combined(self.terms + terms)
+
+    def __rmul__(self, weight):
+        return Combined(tuple((float(weight) * w, o) for w, o in self.terms))

@@ -1,0 +1,92 @@
+"""Throw design: a known optimum, bounds and fixed fields, failed starts, re-simulation."""
+
+import math
+
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+
+G = 9.7935
+# Drag-free: the disc is a projectile, so the range-optimal launch angle from a
+# height h is atan(v / sqrt(v^2 + 2 g h)) and the best range (v/g) sqrt(v^2 + 2 g h).
+SETTINGS = dict(dt=0.05, t_end=2.0, rtol=1e-10, atol=1e-10, starts=4, steps=150, seed=0)
+
+
+def _design(speed, **kw):
+    return fj.design_throw(
+        fj.Range(), fj.Coefficients.zero(), free=("launch_angle",),
+        fixed={"speed": speed, "height": 1.0, "heading": 0.0, "nose": 0.0, "roll": 0.0,
+               "spin": -60.0},
+        progress=False, **SETTINGS, **kw,
+    )  # fmt: skip
+
+
+@pytest.mark.slow
+def test_finds_the_drag_free_optimum_and_respects_the_setup():
+    v, h = 10.0, 1.0
+    result = _design(v)
+    theta_star = math.atan(v / math.sqrt(v**2 + 2 * G * h))
+    range_star = v / G * math.sqrt(v**2 + 2 * G * h)
+    assert result.status == "landed"
+    # The range is flat at the optimum (its error goes as the angle error squared);
+    # Adam with the cosine schedule gets within ~1e-7 of it in 150 steps.
+    assert result.value == pytest.approx(range_star, rel=1e-6)
+    assert result.value <= range_star * (1 + 1e-9)  # cannot beat the analytic optimum
+    assert result.throw["launch_angle"] == pytest.approx(theta_star, abs=3e-3)
+    # Fixed fields are exactly the given values; the free one is inside its bounds.
+    for name, value in {"speed": 10.0, "height": 1.0, "nose": 0.0, "spin": -60.0}.items():
+        assert result.throw[name] == value
+    lo, hi = fj.DEFAULT_BOUNDS["launch_angle"]
+    assert lo < result.throw["launch_angle"] < hi
+    # Multi-start: the reported optimum is the best start.
+    assert result.loss == pytest.approx(min(result.start_losses), rel=1e-12)
+    assert result.history[-1] == pytest.approx(result.loss, rel=1e-9)
+    # Gradient descent matches or beats a random search of the same budget.
+    rs = result.random_search_best
+    assert rs["n"] == 4 * result.steps and result.loss <= rs["loss"] + 1e-9
+    # The designed throw re-simulated through simulate reproduces the outcome.
+    throw = fj.Throw(**result.throw)
+    traj = fj.simulate(throw.to_state(), fj.Coefficients.zero(), t_end=2.0, dt=0.05,
+                       rtol=1e-10, atol=1e-10)  # fmt: skip
+    o = fj.flight_outcomes(traj, throw.to_state())
+    for name in fj.OUTCOME_NAMES:
+        assert float(getattr(o, name)) == pytest.approx(result.outcome[name], abs=1e-9)
+    np.testing.assert_allclose(
+        [result.state0[n] for n in fj.STATE_NAMES], throw.to_state().to_array(), atol=1e-12
+    )
+
+
+@pytest.mark.slow
+def test_a_failed_start_never_wins():
+    # At 15 m/s the unconstrained optimum (0.765 rad) flies 2.21 s, beyond t_end = 2 s:
+    # every start climbing towards it stops landing and is frozen.  The reported
+    # optimum must be a landed flight: the longest one that lands by t = 2 s,
+    # launched at asin(a / v) with a + sqrt(a^2 + 2 g h) = g t_end.
+    result = _design(15.0)
+    assert result.status == "landed"
+    assert any(s == "not_landed" for s in result.start_status)
+    g_t = G * 2.0
+    a = (g_t**2 - 2 * G * 1.0) / (2 * g_t)
+    theta_limit = math.asin(a / 15.0)
+    assert result.throw["launch_angle"] <= theta_limit + 1e-9
+    assert result.outcome["t_land"] <= 2.0
+    assert np.isfinite(result.value)
+
+
+def test_bad_design_setups():
+    c = fj.Coefficients.zero()
+    with pytest.raises(ValueError, match="unknown Throw field\\(s\\) wobble"):
+        fj.design_throw(fj.Range(), c, free=("wobble",))
+    with pytest.raises(ValueError, match="cannot be both free and fixed"):
+        fj.design_throw(fj.Range(), c, free=("speed",), fixed={"speed": 3.0}, bounds={})
+    with pytest.raises(ValueError, match="bounds of speed must be finite with lo < hi"):
+        fj.design_throw(fj.Range(), c, free=("speed",), bounds={"speed": (5.0, 5.0)})
+    with pytest.raises(ValueError, match="free field x needs bounds"):
+        fj.design_throw(fj.Range(), c, free=("x",))
+    with pytest.raises(ValueError, match="direction must be 'left' or 'right'"):
+        fj.Curve("up")
+    with pytest.raises(ValueError, match="radius must be positive"):
+        fj.Hover(1.0, 2.0, 0.0)
+    with pytest.raises(ValueError, match="unknown outcome 'distance'"):
+        fj.Constraint("distance", upper=3.0)
