@@ -27,6 +27,19 @@ from .discs import disc_preset as disc_preset
 from .discs import load_coefficients as load_coefficients
 from .dynamics import EULER_MARGIN as EULER_MARGIN
 from .dynamics import vector_field as vector_field
+from .fit import FitResult as FitResult
+from .fit import estimate_initial_state as estimate_initial_state
+from .fit import fit as fit
+from .markers import DEFAULT_MARKERS as DEFAULT_MARKERS
+from .markers import FLIGHT_COLUMNS as FLIGHT_COLUMNS
+from .markers import MarkerData as MarkerData
+from .markers import default_markers as default_markers
+from .markers import marker_positions as marker_positions
+from .markers import read_flight_csv as read_flight_csv
+from .markers import read_markers_json as read_markers_json
+from .markers import synthesize as synthesize
+from .markers import write_flight_csv as write_flight_csv
+from .markers import write_markers_json as write_markers_json
 from .objectives import Combined as Combined
 from .objectives import Constraint as Constraint
 from .objectives import Curve as Curve
@@ -84,6 +97,8 @@ __all__ = [
     "Curve",
     "DEFAULT_BOUNDS",
     "DEFAULT_DISC",
+    "DEFAULT_MARKERS",
+    "default_markers",
     "DESIGN_FIELDS",
     "design_throw",
     "DesignResult",
@@ -92,13 +107,19 @@ __all__ = [
     "DISC_PRESETS",
     "DiscPreset",
     "Environment",
+    "estimate_initial_state",
     "EULER_MARGIN",
+    "fit",
+    "FitResult",
+    "FLIGHT_COLUMNS",
     "flight_outcomes",
     "FLIGHTS",
     "GENERAL_COEFFICIENT_NAMES",
     "Hover",
     "load_coefficients",
     "LogWind",
+    "marker_positions",
+    "MarkerData",
     "Objective",
     "OPTIONS",
     "OUTCOME_ALIASES",
@@ -112,6 +133,8 @@ __all__ = [
     "plot_path",
     "plot_states",
     "Range",
+    "read_flight_csv",
+    "read_markers_json",
     "resolve_outcome",
     "save_figure",
     "Sensitivity",
@@ -124,9 +147,12 @@ __all__ = [
     "STATUS_NAMES",
     "sweep",
     "SweepResult",
+    "synthesize",
     "Target",
     "Throw",
     "THROW_FIELDS",
     "Trajectory",
     "vector_field",
+    "write_flight_csv",
+    "write_markers_json",
 ]

@@ -1,0 +1,626 @@
+"""Identification of aerodynamic coefficients from tracked marker positions.
+
+The paper's method (section 3): simulate the flight, predict the positions of
+the markers on the disc (``markers.py``), and adjust the coefficients and the
+initial state until the predictions match the measurements.  Following its
+suggestion, :func:`fit` estimates **one set of coefficients shared by many
+flights**, each flight with its own initial state.
+
+Unknowns: the free coefficients (the others stay at ``start_coefficients``) and
+the 12-state of each flight k at its first measured time t_k0.  With flight k
+measured at the times t_kj, the residuals are
+
+    r_kji = p_i(y_k(t_kj − t_k0); c) − p̂_kji    [m, one per coordinate],
+
+the simulated minus the measured position of marker i, stacked over flights, and
+the fit minimises ``Σ r²`` with Levenberg–Marquardt (``optimistix``).  The
+flights are simulated (ground off, at their measured times, each from t = 0 at
+its first sample, which matters only for a time-dependent wind) in one ``vmap``,
+padded to the longest.
+
+Jacobians are exact: forward-mode derivatives through the ODE solve
+(``simulate(adjoint="forward")``).  The residual function has a custom JVP that
+computes each flight's Jacobian block with ``jax.jacfwd`` with respect to the
+shared coefficients and *that flight's* state only (n_free + 12 tangents per
+flight, not n_free + 12 n_flights), and applies the block-sparse Jacobian.
+The unknowns are scaled (``p / scale``, see :func:`_coefficient_scales`) so that the
+columns of the Jacobian are of comparable size (coefficients by
+``max(|start|, typical magnitude)``, states by 1 m, 1 m/s, 1 rad, 10 rad/s).
+
+Starting states come from the markers (:func:`estimate_initial_state`): the
+rigid-body pose at each early sample by the Kabsch (orthogonal Procrustes) fit
+of the body-frame marker layout to the measured positions, giving the centre of
+mass and R_NC; then φ, θ, γ from R_NC, and all rates from the slope of a
+quadratic fitted to the first few samples.
+
+Uncertainty: with J the Jacobian at the optimum (taken from the solver's final
+state, so no extra solve), SSR the sum of squared
+residuals, n the number of residuals and m the number of unknowns,
+``cov = s² (JᵀJ)⁺`` with ``s² = SSR / (n − m)``, the pseudo-inverse by SVD.
+Directions with a singular value below ``rcond`` times the largest are reported
+as non-identifiable (the standard errors of the parameters in them are then
+meaningless; the pseudo-inverse only keeps them finite).  These are
+first-order (Gauss–Newton) errors for independent Gaussian noise of equal σ.
+
+Progress: optimistix runs the whole solve inside ``jit``; a ``verbose`` callback
+on the solver reports each Levenberg–Marquardt step through
+``jax.debug.callback`` (the RMS residual of the last accepted step), and the
+RMS before and after the fit are printed too.
+
+References:
+    Hubbard, M. and Hummel, S. A., "Simulation of Frisbee Flight", section 3.
+"""
+
+import dataclasses
+import functools
+import math
+import sys
+import time
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+
+from ._io import json_safe
+from .aerodynamics import ALL_COEFFICIENT_NAMES, COEFFICIENT_NAMES, Coefficients
+from .markers import MarkerData, _as_markers, marker_positions
+from .parameters import Disc, Environment
+from .simulation import simulate
+from .state import STATE_NAMES, State
+
+__all__ = ["FitResult", "fit", "estimate_initial_state"]
+
+# Typical magnitudes [SI] below which a coefficient's scale is not taken from its
+# start value (a start of 0 must still give a usable scale).
+_COEFFICIENT_FLOOR = {
+    "C_lo": 0.1, "C_la": 0.1, "C_do": 0.01, "C_da": 0.1, "C_Ma": 0.01, "C_Ma_dot": 1e-3,
+    "C_Rg": 1e-3, "C_Nr": 1e-6, "C_M0": 0.01, "C_Rp": 1e-3, "C_Mq": 1e-3,
+}  # fmt: skip
+# Scales of the 12 state components: m, m/s, rad, rad/s.
+_STATE_SCALE = np.array([1.0] * 9 + [10.0] * 3)
+
+
+@dataclasses.dataclass(frozen=True)
+class FitResult:
+    """The outcome of :func:`fit`.
+
+    Attributes:
+        coefficients: the fitted coefficients (free ones estimated, others as given).
+        free: names of the estimated coefficients.
+        values: ``{name: value}`` of the free coefficients.
+        std_errors: ``{name: standard error}`` of the free coefficients.
+        correlation: ``{name: {name: correlation}}`` of the free coefficients.
+        initial_states: per flight, ``{state name: value}`` at its first time.
+        initial_state_std_errors: per flight, ``{state name: standard error}``.
+        t0: per flight, the time [s] of the first sample (where the state applies).
+        rms_m: RMS residual over all flights [m].
+        rms_per_flight_m: RMS residual of each flight [m].
+        rms_start_m: RMS residual at the starting guess [m].
+        sigma_m: the noise estimate s = sqrt(SSR / (n − m)) [m].
+        n_residuals, n_parameters: n and m.
+        status: optimistix's result (``"successful"`` or its message).
+        lm_steps: Levenberg–Marquardt steps taken (accepted and rejected).
+        simulation_ok: per flight, whether its simulation at the optimum succeeded
+            (finite residuals; with the ground off a failure is an Euler-set
+            singularity or the step budget).
+        non_identifiable: directions in parameter space the data cannot resolve,
+            each ``{"relative_singular_value": s_i / s_max, "direction": {name:
+            component}}`` (components above 0.01 of a unit vector in scaled units).
+        residuals: per flight, simulated minus measured positions, shape (n_rows, 3),
+            in the row order of the flight's :class:`MarkerData`.
+        seconds: wall time [s].
+    """
+
+    coefficients: Coefficients
+    free: tuple[str, ...]
+    values: dict
+    std_errors: dict
+    correlation: dict
+    initial_states: list
+    initial_state_std_errors: list
+    t0: list
+    rms_m: float
+    rms_per_flight_m: list
+    rms_start_m: float
+    sigma_m: float
+    n_residuals: int
+    n_parameters: int
+    status: str
+    lm_steps: int
+    simulation_ok: list
+    non_identifiable: list
+    residuals: list
+    seconds: float
+
+    def as_json(self) -> dict:
+        """A JSON-ready summary (non-finite numbers as ``None``)."""
+        return json_safe(
+            {
+                "coefficients": self.values,
+                "std_errors": self.std_errors,
+                "all_coefficients": {**self.coefficients.as_dict(), **self.coefficients.options()},
+                "initial_states": self.initial_states,
+                "initial_state_std_errors": self.initial_state_std_errors,
+                "t0": self.t0,
+                "rms_m": self.rms_m,
+                "rms_per_flight_m": self.rms_per_flight_m,
+                "rms_start_m": self.rms_start_m,
+                "sigma_m": self.sigma_m,
+                "n_residuals": self.n_residuals,
+                "n_parameters": self.n_parameters,
+                "status": self.status,
+                "lm_steps": self.lm_steps,
+                "simulation_ok": self.simulation_ok,
+                "correlation": self.correlation,
+                "non_identifiable": self.non_identifiable,
+                "seconds": self.seconds,
+            }
+        )
+
+
+# ------------------------------------------------------------------ starting states
+
+
+def _kabsch(body: np.ndarray, measured: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The rigid motion (r, R) minimising Σ |measured_i − r − R body_i|²."""
+    mb, mm = body.mean(axis=0), measured.mean(axis=0)
+    H = (body - mb).T @ (measured - mm)
+    U, _, Vt = np.linalg.svd(H)
+    d = np.sign(np.linalg.det(Vt.T @ U.T)) or 1.0
+    R = Vt.T @ np.diag([1.0, 1.0, d]) @ U.T
+    return mm - R @ mb, R
+
+
+def _slope_at(t: np.ndarray, t0: float, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Value and slope at t0 of a least-squares quadratic (linear for 2 points)."""
+    degree = min(2, t.shape[0] - 1)
+    V = np.vander(t - t0, degree + 1, increasing=True)
+    coef, *_ = np.linalg.lstsq(V, values, rcond=None)
+    return coef[0], coef[1]
+
+
+def estimate_initial_state(
+    data: MarkerData, markers, n_samples: int = 5
+) -> tuple[np.ndarray, float]:
+    """A starting 12-state from the first samples of a tracked flight.
+
+    At each of the first ``n_samples`` times at which every marker was measured,
+    the pose (centre of mass r, attitude R_NC) is the least-squares rigid fit of
+    the body-frame layout to the measured positions (Kabsch).  From R_NC =
+    R1(φ) R2(θ) R3(γ): θ = asin R[0,2], φ = atan2(−R[1,2], R[2,2]) (the disc
+    normal, i.e. the plane through the markers) and γ = atan2(−R[0,1], R[0,0])
+    (where the markers are around the axis).  Positions and (unwrapped) angles are
+    fitted with a quadratic in time; its value and slope at the first time give
+    r, the inertial velocity (then (u, v, w) = T(φ, θ)ᵀ v_N) and φ', θ', γ'.
+
+    Args:
+        data: the flight.
+        markers: body-frame marker positions [m], shape (n_markers, 3); at least
+            three, not on one line.
+        n_samples: how many early samples to use (at least 2).
+
+    Returns:
+        ``(state, t0)``: the 12-state at ``t0``, the flight's first time [s].
+
+    Raises:
+        ValueError: for fewer than two times with every marker measured, or a
+            marker layout that does not fix the attitude.
+    """
+    m = _as_markers(markers)
+    if m.shape[0] < 3 or np.linalg.matrix_rank(m - m.mean(axis=0), tol=1e-9) < 2:
+        raise ValueError("the attitude needs at least three markers that are not on one line")
+    times, grid = data.positions(m.shape[0])
+    complete = np.all(np.isfinite(grid), axis=(1, 2))
+    if complete.sum() < 2:
+        raise ValueError(
+            "estimating the initial state needs at least two times at which every marker "
+            f"was measured, found {int(complete.sum())}"
+        )
+    idx = np.flatnonzero(complete)[: max(2, n_samples)]
+    t0 = float(times[0])
+    poses = [_kabsch(m, grid[i]) for i in idx]
+    r = np.stack([p[0] for p in poses])
+    R = np.stack([p[1] for p in poses])
+    theta = np.arcsin(np.clip(R[:, 0, 2], -1.0, 1.0))
+    phi = np.unwrap(np.arctan2(-R[:, 1, 2], R[:, 2, 2]))
+    gamma = np.unwrap(np.arctan2(-R[:, 0, 1], R[:, 0, 0]))
+    # The quadratic is in t − t0, so it gives the state at the flight's first time
+    # even when not every marker was seen then (extrapolating a little).
+    value, slope = _slope_at(times[idx], t0, np.column_stack([r, phi, theta, gamma]))
+    position, angles = value[:3], value[3:]
+    v_N, rates = slope[:3], slope[3:]
+    cp, sp = math.cos(angles[0]), math.sin(angles[0])
+    ct, st = math.cos(angles[1]), math.sin(angles[1])
+    # T = R1(φ) R2(θ) (frames.T_NB) in NumPy, so that float64 survives without x64.
+    T = np.array([[ct, 0.0, st], [sp * st, cp, -sp * ct], [-cp * st, sp, cp * ct]])
+    uvw = T.T @ v_N
+    return np.concatenate([position, uvw, angles, rates]), t0
+
+
+def _coefficient_scales(start_coefficients: Coefficients, free: tuple[str, ...]) -> np.ndarray:
+    """Scales of the free coefficients: ``max(|start value|, typical magnitude)``.
+
+    The fit optimises ``p / scale``; states use fixed scales (1 m, 1 m/s, 1 rad,
+    10 rad/s).
+    """
+    return np.array(
+        [max(abs(float(getattr(start_coefficients, n))), _COEFFICIENT_FLOOR[n]) for n in free]
+    )
+
+
+# ------------------------------------------------------------------- the problem
+
+
+def _flight_residuals(pc, ps, flight, problem, free, settings):
+    """Residuals [m] of one flight, shape (n_rows_max, 3), from scaled unknowns;
+    zero on padding rows.  A failed simulation gives non-finite residuals there,
+    which LM rejects as a step."""
+    ts, t_end, t_index, m_index, measured, weight = flight
+    fixed, c_scale, s_scale, markers, disc, environment = problem
+    rtol, atol, max_steps = settings
+    c = pc * c_scale
+    coefficients = eqx.tree_at(
+        lambda k: tuple(getattr(k, n) for n in free), fixed, tuple(c[i] for i in range(len(free)))
+    )
+    y0 = ps * s_scale
+    traj = simulate(
+        y0, coefficients, disc, environment, t_end=t_end, ts=ts, ground=False,
+        rtol=rtol, atol=atol, max_steps=max_steps, adjoint="forward",
+    )  # fmt: skip
+    positions = marker_positions(traj.ys, markers)
+    r = positions[t_index, m_index] - measured
+    return jnp.where(weight[:, None] > 0, r, 0.0)
+
+
+@functools.lru_cache(maxsize=16)
+def _solver(free: tuple[str, ...], settings: tuple):
+    """The jitted LM solve of one problem structure (cached: new data of the same
+    shapes do not recompile)."""
+
+    def flight_jacobian(pc, ps, flight, problem):
+        def f(pc_, ps_):
+            r = _flight_residuals(pc_, ps_, flight, problem, free, settings)
+            return r, r
+
+        (J_c, J_s), r = jax.jacfwd(f, argnums=(0, 1), has_aux=True)(pc, ps)
+        return r, J_c, J_s
+
+    # Residuals with a custom JVP: each flight's Jacobian block is taken with
+    # respect to the shared coefficients and its own state only, so that forward
+    # mode costs n_free + 12 tangents per flight.  Under optimistix's
+    # jax.linearize the blocks are computed once per step (they depend on the
+    # primal only) and the linear map is two einsums.
+    @jax.custom_jvp
+    def residuals(p, data):
+        pc, ps = p
+        flights, problem = data
+
+        def one(ps_k, flight):
+            return _flight_residuals(pc, ps_k, flight, problem, free, settings)
+
+        return jax.vmap(one)(ps, flights).reshape(-1)
+
+    @residuals.defjvp
+    def residuals_jvp(primals, tangents):
+        (pc, ps), (flights, problem) = primals
+        dpc, dps = tangents[0]
+        jac = jax.vmap(flight_jacobian, in_axes=(None, 0, 0, None))
+        r, J_c, J_s = jac(pc, ps, flights, problem)
+        dr = jnp.einsum("krxc,c->krx", J_c, dpc) + jnp.einsum("krxs,ks->krx", J_s, dps)
+        return r.reshape(-1), dr.reshape(-1)
+
+    @eqx.filter_jit
+    def solve(p0, data, lm_rtol, lm_atol, max_steps_lm):
+        solver = optx.LevenbergMarquardt(rtol=lm_rtol, atol=lm_atol, verbose=_lm_verbose)
+        sol = optx.least_squares(
+            residuals, solver, p0, args=data, max_steps=max_steps_lm, throw=False
+        )
+        # The solver's state holds the residuals and the linearisation at the last
+        # accepted point, which is sol.value: no extra solve for the covariance.
+        f_info = sol.state.f_info
+        return (
+            sol.value,
+            sol.result,
+            sol.stats["num_steps"],
+            f_info.residual,
+            f_info.jac.as_matrix(),
+        )
+
+    return solve
+
+
+# Progress reporting from inside jit: the solver's verbose hook is this fixed
+# function (so it never triggers a recompile); what it shows is set per fit.
+# At step 0 optimistix reports the loss at the starting point ("this step"),
+# afterwards that of the last accepted step.
+_PROGRESS: dict = {"show": None, "n_residuals": 1, "start_loss": math.nan}
+
+
+def _lm_verbose(**kwargs):
+    jax.debug.callback(
+        _report_step,
+        kwargs["num_steps"][1],
+        kwargs["accepted_steps"][1],
+        kwargs["loss_this_step"][1],
+        kwargs["loss_last_accepted_step"][1],
+    )
+
+
+def _report_step(step, accepted, loss_this, loss_accepted):
+    step = int(step)
+    loss = float(loss_this if step == 0 else loss_accepted)
+    if step == 0:
+        _PROGRESS["start_loss"] = loss
+    show = _PROGRESS["show"]
+    if show is not None:
+        show(step, int(accepted), math.sqrt(2 * loss / _PROGRESS["n_residuals"]))
+
+
+def _printer(progress):
+    if not progress:
+        return None
+    if callable(progress):
+        return progress
+
+    def show(step, accepted, rms):
+        print(
+            f"fit: LM step {step} ({accepted} accepted): RMS {rms:.4g} m",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    return show
+
+
+def _status_string(result) -> str:
+    for name in ("successful", "nonlinear_max_steps_reached", "nonlinear_divergence", "nonfinite"):
+        if bool(result == getattr(optx.RESULTS, name)):
+            return name
+    return optx.RESULTS[result] or "failed"
+
+
+# ------------------------------------------------------------------- uncertainty
+
+
+def _covariance(J: np.ndarray, ssr: float, rcond: float):
+    """``(cov, s², non_identifiable)`` from the Jacobian J (n × m) by SVD."""
+    n, m = J.shape
+    s2 = ssr / (n - m)
+    U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    keep = sv > rcond * sv[0] if sv.size and sv[0] > 0 else np.zeros_like(sv, bool)
+    inv = np.where(keep, 1.0 / np.where(keep, sv, 1.0) ** 2, 0.0)
+    cov = s2 * (Vt.T * inv) @ Vt
+    null = [(float(sv[i] / sv[0]) if sv[0] > 0 else 0.0, Vt[i]) for i in np.flatnonzero(~keep)]
+    return cov, s2, null
+
+
+def _correlation(cov: np.ndarray) -> np.ndarray:
+    sd = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = cov / np.outer(sd, sd)
+    return np.where(np.outer(sd, sd) > 0, corr, np.nan)
+
+
+# ------------------------------------------------------------------------- fit
+
+
+def _pack(flights, m, n_markers):
+    """Padded per-flight arrays: times, t_end, row indices, measured, weights."""
+    per = []
+    for data in flights:
+        times, t_index = np.unique(data.times, return_inverse=True)
+        if times.shape[0] < 2:
+            raise ValueError("each flight needs samples at two or more times")
+        if data.marker.size and (data.marker.min() < 0 or data.marker.max() >= n_markers):
+            raise ValueError(f"marker indices must lie in 0 to {n_markers - 1}")
+        per.append((times, t_index, data))
+    T = max(p[0].shape[0] for p in per)
+    R = max(len(p[2]) for p in per)
+    out = {k: [] for k in ("ts", "t_end", "t_index", "m_index", "measured", "weight")}
+    for times, t_index, data in per:
+        ts = times - times[0]
+        out["ts"].append(np.concatenate([ts, np.full(T - ts.shape[0], ts[-1])]))
+        out["t_end"].append(ts[-1])
+        pad = R - len(data)
+        out["t_index"].append(np.concatenate([t_index, np.zeros(pad, int)]))
+        out["m_index"].append(np.concatenate([data.marker, np.zeros(pad, int)]))
+        out["measured"].append(np.concatenate([data.xyz, np.zeros((pad, 3))]))
+        out["weight"].append(np.concatenate([np.ones(len(data)), np.zeros(pad)]))
+    return tuple(np.stack(out[k]) for k in out)
+
+
+def fit(
+    flights,
+    markers,
+    start_coefficients: Coefficients,
+    *,
+    free=COEFFICIENT_NAMES,
+    disc: Disc | None = None,
+    environment: Environment | None = None,
+    initial_states=None,
+    rtol: float = 1e-8,
+    atol: float = 1e-8,
+    max_steps: int = 10_000,
+    max_steps_lm: int = 100,
+    lm_rtol: float = 1e-8,
+    lm_atol: float = 1e-10,
+    rcond: float = 1e-10,
+    progress=True,
+) -> FitResult:
+    """Fits shared coefficients and per-flight initial states to marker tracks.
+
+    Args:
+        flights: one :class:`~frisbee_jax.MarkerData` or a sequence of them.
+        markers: body-frame marker positions [m], shape (n_markers, 3).
+        start_coefficients: the starting guess; coefficients not in ``free`` keep
+            these values, and its static options define the model.
+        free: names of the coefficients to estimate (from
+            :data:`~frisbee_jax.ALL_COEFFICIENT_NAMES`), or ``"all"``; default the
+            paper's eight.
+        disc, environment: the model (``None``: Table 2 defaults).
+        initial_states: per flight, a starting state (:class:`State` or 12-vector)
+            at its first time; default :func:`estimate_initial_state`.
+        rtol, atol, max_steps: simulation settings.
+        max_steps_lm: Levenberg–Marquardt step budget.
+        lm_rtol, lm_atol: LM termination: both the scaled unknowns and the
+            residuals [m] change by less than ``atol + rtol |value|``.
+        rcond: relative singular value below which a direction is non-identifiable.
+        progress: print progress to stderr, or a callable
+            ``progress(step, accepted_steps, rms_m)``; ``False`` for silence.
+
+    Returns:
+        A :class:`FitResult`.
+
+    Raises:
+        ValueError: for unknown or repeated free names, no flights, bad markers,
+            a flight with fewer than two times, wrong initial states, or fewer
+            residuals than unknowns.
+    """
+    start_time = time.perf_counter()
+    if isinstance(flights, MarkerData):
+        flights = [flights]
+    flights = list(flights)
+    if not flights:
+        raise ValueError("fit needs at least one flight")
+    m = _as_markers(markers)
+    free = ALL_COEFFICIENT_NAMES if free == "all" else tuple(free)
+    unknown = [n for n in free if n not in ALL_COEFFICIENT_NAMES]
+    if unknown:
+        raise ValueError(
+            f"unknown coefficient(s) {', '.join(unknown)}; "
+            f"expected {', '.join(ALL_COEFFICIENT_NAMES)}"
+        )
+    if len(set(free)) != len(free):
+        raise ValueError("free coefficients must not repeat")
+    disc = Disc() if disc is None else disc
+    environment = Environment() if environment is None else environment
+    dtype = jnp.result_type(float)
+    n_f = len(flights)
+
+    if initial_states is None:
+        estimates = [estimate_initial_state(d, m) for d in flights]
+        y0s = np.stack([e[0] for e in estimates])
+        t0s = [e[1] for e in estimates]
+    else:
+        if len(initial_states) != n_f:
+            raise ValueError(f"initial_states has {len(initial_states)} entries for {n_f} flights")
+        y0s = np.stack(
+            [
+                np.asarray(s.to_array() if isinstance(s, State) else s, dtype=float)
+                for s in initial_states
+            ]
+        )
+        if y0s.shape != (n_f, 12):
+            raise ValueError(f"each initial state needs 12 components, got shape {y0s.shape}")
+        t0s = [float(np.min(d.times)) for d in flights]
+
+    ts, t_end, t_index, m_index, measured, weight = _pack(flights, m, m.shape[0])
+    n_res = int(weight.sum()) * 3
+    n_par = len(free) + 12 * n_f
+    if n_res <= n_par:
+        raise ValueError(f"{n_res} residuals cannot determine {n_par} unknowns")
+
+    c_scale = _coefficient_scales(start_coefficients, free)
+    c0 = np.array([float(getattr(start_coefficients, n)) for n in free])
+    fixed = jax.tree.map(lambda x: jnp.asarray(x, dtype), start_coefficients)
+    to = functools.partial(jnp.asarray, dtype=dtype)
+    flight_arrays = (
+        to(ts), to(t_end), jnp.asarray(t_index), jnp.asarray(m_index), to(measured), to(weight)
+    )  # fmt: skip
+    problem = (
+        fixed, to(c_scale), to(_STATE_SCALE), to(m),
+        jax.tree.map(to, disc), jax.tree.map(to, environment),
+    )  # fmt: skip
+    data = (flight_arrays, problem)
+    p0 = (to(c0 / c_scale).reshape(len(free)), to(y0s / _STATE_SCALE))
+
+    settings = (float(rtol), float(atol), int(max_steps))
+    solve = _solver(free, settings)
+    show = _printer(progress)
+    if show is not None and not callable(progress):
+        print(
+            f"fit: {n_f} flight(s), {len(free)} coefficient(s) and {12 * n_f} state "
+            f"components from {n_res} residuals",
+            file=sys.stderr,
+            flush=True,
+        )
+    _PROGRESS.update(show=show, n_residuals=n_res, start_loss=math.nan)
+    try:
+        p, result, steps, r, J = solve(p0, data, float(lm_rtol), float(lm_atol), int(max_steps_lm))
+        r, J = np.asarray(r), np.asarray(J)
+        jax.effects_barrier()
+        start_loss = _PROGRESS["start_loss"]
+    finally:
+        _PROGRESS.update(show=None, n_residuals=1, start_loss=math.nan)
+    status = _status_string(result)
+    rms_start = math.sqrt(2 * start_loss / n_res)
+
+    # Keep the real rows of the Jacobian (scaled units); padding rows are zero.
+    rows = np.repeat(weight.reshape(-1) > 0, 3)
+    r = r.reshape(n_f, -1, 3)
+    J = J[rows]
+    n_c = len(free)
+    ssr = float(np.sum(r**2))
+    if np.all(np.isfinite(J)) and math.isfinite(ssr):
+        cov_scaled, s2, null = _covariance(J, ssr, rcond)
+    else:  # a failed simulation at the end point: no uncertainty to report
+        cov_scaled, s2, null = np.full((n_par, n_par), np.nan), math.nan, []
+    scale = np.concatenate([c_scale, np.tile(_STATE_SCALE, n_f)])
+    cov = cov_scaled * np.outer(scale, scale)
+    std = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    if show is not None and not callable(progress):
+        print(
+            f"fit: {status} after {int(steps)} LM steps; RMS {math.sqrt(ssr / n_res):.4g} m "
+            f"(start {rms_start:.4g} m)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    pc, ps = np.asarray(p[0]) * c_scale, np.asarray(p[1]) * _STATE_SCALE
+    names = list(free) + [f"flight{k}.{s}" for k in range(n_f) for s in STATE_NAMES]
+    coefficients = eqx.tree_at(
+        lambda c: tuple(getattr(c, n) for n in free),
+        start_coefficients,
+        tuple(jnp.asarray(v, dtype) for v in pc),
+    )
+    corr = _correlation(cov[:n_c, :n_c])
+    per_flight_ss = np.sum(r**2, axis=(1, 2))
+    per_flight_n = weight.sum(axis=1) * 3
+    residuals = [r[k, : len(flights[k])] for k in range(n_f)]
+    return FitResult(
+        coefficients=coefficients,
+        free=free,
+        values={n: float(v) for n, v in zip(free, pc, strict=True)},
+        std_errors={n: float(s) for n, s in zip(free, std[:n_c], strict=True)},
+        correlation={
+            a: {b: float(corr[i, j]) for j, b in enumerate(free)} for i, a in enumerate(free)
+        },
+        initial_states=[dict(zip(STATE_NAMES, map(float, y), strict=True)) for y in ps],
+        initial_state_std_errors=[
+            dict(zip(STATE_NAMES, map(float, std[n_c + 12 * k : n_c + 12 * (k + 1)]), strict=True))
+            for k in range(n_f)
+        ],
+        t0=[float(t) for t in t0s],
+        rms_m=math.sqrt(ssr / n_res),
+        rms_per_flight_m=[
+            math.sqrt(float(a) / b) for a, b in zip(per_flight_ss, per_flight_n, strict=True)
+        ],
+        rms_start_m=rms_start,
+        sigma_m=math.sqrt(s2),
+        n_residuals=n_res,
+        n_parameters=n_par,
+        status=status,
+        lm_steps=int(steps),
+        simulation_ok=[bool(np.all(np.isfinite(r[k]))) for k in range(n_f)],
+        non_identifiable=[
+            {
+                "relative_singular_value": rel,
+                "direction": {names[i]: float(v[i]) for i in np.flatnonzero(np.abs(v) > 0.01)},
+            }
+            for rel, v in null
+        ],
+        residuals=residuals,
+        seconds=time.perf_counter() - start_time,
+    )

@@ -1,0 +1,205 @@
+"""Coefficient identification from marker tracks: exact recovery from noise-free
+data, honest standard errors with noise, and the gain from fitting many flights.
+
+Every fit here has one flight of 61 samples (bffl8's first 0.5 s at 120 Hz) or
+three such flights, so the suite compiles the solve twice.
+"""
+
+import json
+import math
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+from frisbee_jax.fit import _covariance, estimate_initial_state, fit
+from frisbee_jax.markers import DEFAULT_MARKERS, MarkerData, synthesize
+
+DURATION = 0.5  # as in test_markers.py: the synthesis compiles once
+FREE = ("C_lo", "C_la", "C_do", "C_da", "C_Ma")
+SIGMA = 0.001
+TRUTH = fj.paper_flight("bffl8").reconstructed
+
+
+def _perturbed(c, factors):
+    return eqx.tree_at(
+        lambda k: tuple(getattr(k, n) for n in FREE),
+        c,
+        tuple(jnp.asarray(float(getattr(c, n)) * f) for n, f in zip(FREE, factors, strict=True)),
+    )
+
+
+# A start 5–15 % off in every free coefficient (the noise-free RMS at the start is ~1 cm).
+START = _perturbed(TRUTH, (1.10, 0.90, 1.15, 0.95, 1.10))
+
+
+def _releases():
+    a = np.array(fj.paper_flight("bffl8").state0.to_array())
+    b = a.copy()
+    b[[3, 5, 7, 9, 11]] = (7.0, -0.6, -0.15, -3.0, -30.0)  # slower, flatter, less spin
+    c = a.copy()
+    c[[3, 4, 6, 7, 10, 11]] = (9.5, 0.5, 0.1, -0.3, 1.0, -45.0)  # faster, banked, more spin
+    return a, b, c
+
+
+def _synth(y0, noise, seed):
+    return synthesize(y0, TRUTH, markers=DEFAULT_MARKERS, duration=DURATION, noise=noise, seed=seed)
+
+
+@pytest.fixture(scope="module")
+def single():
+    """The noisy single-flight fit (release a), with its progress reports."""
+    calls = []
+    data = _synth(_releases()[0], SIGMA, seed=11)
+    res = fit(data, DEFAULT_MARKERS, START, free=FREE, progress=lambda *a: calls.append(a))
+    return res, calls
+
+
+def test_noise_free_recovery():
+    a = _releases()[0]
+    res = fit(_synth(a, 0.0, seed=0), DEFAULT_MARKERS, START, free=FREE, progress=False)
+    assert res.status == "successful"
+    assert res.rms_start_m > 1e-3  # the start is really off
+    # The data come from the same solver at the same tolerances, so the optimum is
+    # the truth up to round-off: observed RMS 1e-14 m, relative errors ~1e-12.  The
+    # bounds leave 3 orders of magnitude and are far below the noisy errors (1e-2).
+    assert res.rms_m < 1e-9
+    for name in FREE:
+        truth = float(getattr(TRUTH, name))
+        assert abs(res.values[name] / truth - 1) < 1e-8, name
+    y = np.array([res.initial_states[0][n] for n in fj.STATE_NAMES])
+    y[8] = (y[8] - a[8] + math.pi) % (2 * math.pi) + a[8] - math.pi  # γ modulo 2π
+    np.testing.assert_allclose(y, a, rtol=0, atol=1e-8)
+    # Fixed coefficients stay exactly as given.
+    for name in fj.ALL_COEFFICIENT_NAMES:
+        if name not in FREE:
+            assert float(getattr(res.coefficients, name)) == float(getattr(START, name))
+    assert res.simulation_ok == [True] and res.non_identifiable == []
+
+
+def test_noisy_fit_is_consistent_with_its_errors(single):
+    res, _ = single
+    assert res.status == "successful"
+    # σ = 1 mm per coordinate: the RMS is σ sqrt(1 − m/n) = 0.98 σ in expectation and
+    # its sampling spread is ~3 % (n = 549): 20 % is a loose bound.
+    assert abs(res.rms_m / SIGMA - 1) < 0.2
+    assert abs(res.sigma_m / SIGMA - 1) < 0.2
+    assert abs(res.rms_per_flight_m[0] - res.rms_m) < 1e-15
+    for name in FREE:
+        err = res.values[name] - float(getattr(TRUTH, name))
+        # Within 3 standard errors (the seed is fixed; observed at most 1.7).
+        assert abs(err) < 3 * res.std_errors[name], (name, err, res.std_errors[name])
+        assert 0 < res.std_errors[name] < 0.2 * abs(float(getattr(TRUTH, name)))
+    corr = np.array([[res.correlation[a][b] for b in FREE] for a in FREE])
+    np.testing.assert_allclose(corr, corr.T, atol=1e-12)
+    np.testing.assert_allclose(np.diag(corr), 1.0, atol=1e-12)
+    assert np.all(np.abs(corr) <= 1 + 1e-12)
+    # C_lo and C_lα both act through lift, α changes little over 0.5 s: strongly
+    # anti-correlated (observed −0.96).
+    assert res.correlation["C_lo"]["C_la"] < -0.8
+
+
+def test_progress_and_json(single):
+    res, calls = single
+    # One report per LM step; the first is the RMS at the start.
+    assert len(calls) == res.lm_steps
+    assert [c[0] for c in calls] == list(range(res.lm_steps))
+    assert calls[0][2] == pytest.approx(res.rms_start_m, rel=1e-12)
+    assert res.rms_start_m > 3 * res.rms_m
+    out = json.loads(json.dumps(res.as_json(), allow_nan=False))
+    for key in ("coefficients", "std_errors", "initial_states", "rms_m", "rms_per_flight_m"):
+        assert key in out
+    assert set(out["coefficients"]) == set(FREE) == set(out["std_errors"])
+    assert set(out["initial_states"][0]) == set(fj.STATE_NAMES)
+    assert out["status"] == "successful"
+    assert set(out["correlation"]) == set(FREE)
+
+
+def test_many_flights_share_coefficients_and_shrink_errors(single):
+    one, _ = single
+    a, b, c = _releases()
+    flights = [_synth(a, SIGMA, seed=11), _synth(b, SIGMA, seed=12), _synth(c, SIGMA, seed=13)]
+    # Exercise the padding: flight b misses every 7th row, flight c its last 6 samples.
+    fb = flights[1]
+    keep = np.arange(len(fb)) % 7 != 3
+    flights[1] = MarkerData(fb.times[keep], fb.marker[keep], fb.xyz[keep])
+    fc = flights[2]
+    keep = fc.times <= fc.times.max() - 5.5 / 120
+    flights[2] = MarkerData(fc.times[keep], fc.marker[keep], fc.xyz[keep])
+    res = fit(flights, DEFAULT_MARKERS, START, free=FREE, progress=False)
+    assert res.status == "successful"
+    assert res.n_parameters == len(FREE) + 36
+    assert res.n_residuals == 3 * sum(len(f) for f in flights)
+    for k, f in enumerate(flights):
+        assert res.residuals[k].shape == (len(f), 3)
+        assert abs(res.rms_per_flight_m[k] / SIGMA - 1) < 0.2  # as in the single fit
+    for name in FREE:
+        truth = float(getattr(TRUTH, name))
+        assert abs(res.values[name] - truth) < 3 * res.std_errors[name], name
+        # Three flights carry about three times the information: the errors shrink
+        # (observed factors 0.49–0.65; 1/√3 = 0.58 for equal flights).
+        assert res.std_errors[name] < 0.85 * one.std_errors[name], name
+    # Flight a's initial state is fitted as well from one flight as from three.
+    for s in ("x", "u", "theta", "gamma_dot"):
+        sd = one.initial_state_std_errors[0][s]
+        assert abs(res.initial_states[0][s] - one.initial_states[0][s]) < 3 * sd, s
+
+
+def test_initial_state_estimate():
+    a = _releases()[0]
+    y, t0 = estimate_initial_state(_synth(a, 0.0, seed=0), DEFAULT_MARKERS)
+    assert t0 == 0.0
+    dy = y - a
+    dy[8] = (dy[8] + math.pi) % (2 * math.pi) - math.pi
+    # A quadratic over the first 5 samples (33 ms): the position is exact to its
+    # curvature, velocities and angles close; the wobble rates φ', θ' oscillate at
+    # ~50 rad/s (nutation), so a 33 ms slope misses them by ~1 rad/s.
+    np.testing.assert_allclose(dy[:3], 0, atol=1e-4)
+    np.testing.assert_allclose(dy[3:6], 0, atol=0.02)
+    np.testing.assert_allclose(dy[6:9], 0, atol=0.005)
+    np.testing.assert_allclose(dy[9:], 0, atol=2.0)
+
+
+def test_covariance_reports_unidentifiable_directions():
+    rng = np.random.default_rng(0)
+    J = rng.standard_normal((50, 3))
+    r_ss = 2.5
+    cov, s2, null = _covariance(J, r_ss, 1e-10)
+    assert s2 == pytest.approx(r_ss / 47)
+    np.testing.assert_allclose(cov, s2 * np.linalg.inv(J.T @ J), rtol=1e-10)
+    assert null == []
+    # Two columns that only act through their sum: one null direction, (1, −1)/√2.
+    J2 = np.column_stack([J, J[:, 2]])
+    cov2, _, null2 = _covariance(J2, r_ss, 1e-10)
+    assert len(null2) == 1
+    rel, v = null2[0]
+    assert rel < 1e-10
+    np.testing.assert_allclose(np.abs(v), [0, 0, 2**-0.5, 2**-0.5], atol=1e-10)
+    assert np.all(np.isfinite(cov2))
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"free": ("C_lo", "C_xx")}, r"unknown coefficient\(s\) C_xx"),
+        ({"free": ("C_lo", "C_lo")}, "must not repeat"),
+        ({"initial_states": []}, "initial_states has 0 entries for 1 flights"),
+    ],
+)
+def test_bad_arguments(kwargs, message):
+    data = MarkerData([0.0, 0.1], [0, 0], [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]])
+    with pytest.raises(ValueError, match=message):
+        fit(data, DEFAULT_MARKERS, TRUTH, progress=False, **kwargs)
+
+
+def test_too_little_data():
+    data = MarkerData([0.0, 0.1], [0, 0], [[0.0, 0.0, 1.0], [1.0, 0.0, 1.0]])
+    with pytest.raises(ValueError, match="at least two times at which every marker"):
+        fit(data, DEFAULT_MARKERS, TRUTH, progress=False)
+    state = np.zeros(12)
+    with pytest.raises(ValueError, match="6 residuals cannot determine 20 unknowns"):
+        fit(data, DEFAULT_MARKERS, TRUTH, initial_states=[state], progress=False)
+    with pytest.raises(ValueError, match="at least one flight"):
+        fit([], DEFAULT_MARKERS, TRUTH)
