@@ -11,7 +11,9 @@ Subcommands, one module each:
 * ``frisbee sensitivity`` (:mod:`.sensitivity`) — the gradient (or elasticities)
   of one flight outcome with respect to the release and every coefficient;
 * ``frisbee sweep`` (:mod:`.sweep`) — a grid of throws or a file of release
-  states, batched, to a CSV of outcomes and a figure.
+  states, batched, to a CSV of outcomes and a figure;
+* ``frisbee design`` (:mod:`.design`) — a release designed by gradient descent
+  through the solver (range, target, curve, hover), to JSON and a figure.
 
 The shared options and their resolution live in :mod:`._common`.
 
@@ -27,7 +29,7 @@ import os
 import sys
 
 from .. import __version__
-from . import demo, discs, sensitivity, simulate, sweep
+from . import demo, design, discs, fit, sensitivity, simulate, sweep, synth
 from ._common import (
     PROG,
     CLIError,
@@ -41,7 +43,7 @@ from ._common import (
 
 __all__ = ["main"]
 
-_COMMANDS = (simulate, demo, discs, sensitivity, sweep)
+_COMMANDS = (simulate, demo, discs, sensitivity, sweep, design, synth, fit)
 
 
 def _parser() -> Parser:

@@ -1,0 +1,262 @@
+"""``frisbee synth``: synthetic marker-tracking data of one throw, to a flight CSV
+that ``frisbee fit`` reads (``t,marker,x,y,z``)."""
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .. import (
+    DEFAULT_DISC,
+    FLIGHT_COLUMNS,
+    default_markers,
+    paper_flight,
+    read_markers_json,
+    synthesize,
+    write_flight_csv,
+    write_markers_json,
+)
+from ._common import (
+    DEFAULT_FLIGHT,
+    DEFAULT_TOL,
+    PROG,
+    CLIError,
+    Formatter,
+    add_environment_options,
+    add_model_options,
+    add_release_options,
+    add_solver_options,
+    finite_float,
+    positive_float,
+    writing,
+)
+from ._help import ENVIRONMENT_HELP, MODEL_HELP, RECONSTRUCTED_NOTE, RELEASE_FORMS_HELP
+from ._resolve import aero, environment, release, release_line, wind_line
+
+DEFAULT_RATE = 120.0  # [Hz], the paper's camera
+DEFAULT_NOISE = 0.001  # [m]
+FREE_DURATION = 1.0  # [s], without --flight
+MAX_SAMPLES = 1_000_000  # sample times
+
+MARKERS_HELP = """\
+Markers (--markers, required):
+  PATH.json   a marker file {"markers": [[x, y, z], ...]}: the body-frame (C) positions
+              of the reflective markers [m], marker i = row i.
+  default     three markers 120 deg apart on a circle of radius 0.1 m, 0.01 m above the
+              centre of mass, marker 0 on the body axis c1.
+  --write-markers PATH writes the layout in use as a marker file (with --markers default:
+  the default layout), e.g. to edit it or to pass it to 'frisbee fit --markers'.
+"""
+
+DESCRIPTION = f"""\
+Synthetic tracking data: the simulated positions of body-fixed markers at --rate Hz,
+plus Gaussian noise of standard deviation --noise [m] on every coordinate.
+
+Which throw:
+  --flight fssh3|bffl8  the paper's release state (Table 3), its coefficient row (table1)
+                        and the section-4 duration (fssh3 0.5 s, bffl8 1.0 s), with the
+                        ground OFF, as 'frisbee fit' simulates.
+  --state or --throw without --flight
+                        your release, with the disc --disc {DEFAULT_DISC} by default, the ground
+                        ON (samples after landing are left out) and --duration
+                        {FREE_DURATION:g} s by default.
+  none of them          the same as --flight {DEFAULT_FLIGHT}.
+
+{RELEASE_FORMS_HELP}
+{MODEL_HELP}
+{ENVIRONMENT_HELP}
+{MARKERS_HELP}
+Output (written atomically; parent directories are created):
+  --csv PATH  a flight CSV with the header {",".join(FLIGHT_COLUMNS)}: time [s] (k / rate),
+              marker index, inertial position [m] (z up); ordered by time, then marker;
+              numbers in full (round-trip) precision.  With --noise 0 and the same solver
+              tolerances, 'frisbee fit' reproduces it exactly.
+
+Exit status: 0 success; 1 no sample could be simulated, or an unwritable file;
+2 bad arguments or inputs.
+"""
+
+
+def non_negative_float(text: str) -> float:
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def seed_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def markers_from(spec: str) -> tuple[np.ndarray, str]:
+    """The markers of ``--markers`` (a file or ``default``) and a label."""
+    if spec == "default":
+        return default_markers(), "default layout"
+    try:
+        return read_markers_json(Path(spec)), spec
+    except ValueError as e:
+        raise CLIError(f"argument --markers: {e}") from None
+
+
+def add_markers_option(p) -> None:
+    p.add_argument(
+        "--markers",
+        required=True,
+        metavar="PATH.json|default",
+        help="marker file, or 'default' for the default layout (see above)",
+    )
+
+
+def add(subparsers) -> None:
+    p = subparsers.add_parser(
+        "synth",
+        help="synthetic marker-tracking data of one throw (flight CSV)",
+        description=DESCRIPTION,
+        formatter_class=Formatter,
+    )
+    add_markers_option(p)
+    p.add_argument(
+        "--write-markers",
+        type=Path,
+        metavar="PATH",
+        help="write the marker layout in use as a marker file",
+    )
+    add_release_options(
+        p, f"one of the paper's flights (default without --state/--throw: {DEFAULT_FLIGHT})"
+    )
+    add_model_options(p)
+    ground = p.add_mutually_exclusive_group()
+    ground.add_argument(
+        "--no-ground",
+        dest="ground",
+        action="store_false",
+        default=None,
+        help="fly through z = 0 (default with --flight)",
+    )
+    ground.add_argument(
+        "--ground",
+        dest="ground",
+        action="store_true",
+        default=None,
+        help="leave out the samples after landing (default without --flight)",
+    )
+    add_environment_options(p)
+    p.add_argument(
+        "--rate",
+        type=positive_float,
+        default=DEFAULT_RATE,
+        metavar="HZ",
+        help=f"sampling rate [Hz] (default {DEFAULT_RATE:g})",
+    )
+    p.add_argument(
+        "--noise",
+        type=non_negative_float,
+        default=DEFAULT_NOISE,
+        metavar="M",
+        help=f"noise standard deviation per coordinate [m] (default {DEFAULT_NOISE:g})",
+    )
+    p.add_argument(
+        "--seed", type=seed_int, default=0, metavar="N", help="seed of the noise (default 0)"
+    )
+    p.add_argument(
+        "--duration",
+        type=positive_float,
+        metavar="T",
+        help=f"record length [s] (default: the flight's; {FREE_DURATION:g} without --flight)",
+    )
+    add_solver_options(p, tol=DEFAULT_TOL)
+    p.add_argument("--csv", type=Path, metavar="PATH", help="write the flight CSV")
+    p.set_defaults(run=run)
+
+
+def run(args) -> int:
+    if args.csv is None and args.write_markers is None:
+        raise CLIError("nothing to write: give --csv PATH (and/or --write-markers PATH)")
+    markers, markers_label = markers_from(args.markers)
+    if args.csv is None:
+        with writing():
+            write_markers_json(args.write_markers, markers)
+        print(f"wrote        {args.write_markers} ({markers.shape[0]} markers)")
+        return 0
+
+    rel = release(args)
+    model = aero(args, rel.flight_name, rel.flight_mode)
+    env, environment_lines = environment(args)
+    ground = (not rel.flight_mode) if args.ground is None else args.ground
+    if args.duration is not None:
+        duration = args.duration
+    else:
+        duration = paper_flight(rel.flight_name).duration if rel.flight_mode else FREE_DURATION
+    n_times = math.floor(duration * args.rate * (1 + 1e-12)) + 1
+    if n_times > MAX_SAMPLES:
+        raise CLIError(
+            f"argument --rate: {args.rate:g} Hz over {duration:g} s gives {n_times} sample "
+            f"times; at most {MAX_SAMPLES} are allowed"
+        )
+    try:
+        data = synthesize(
+            rel.state0,
+            model.coefficients,
+            model.disc,
+            env,
+            markers,
+            rate=args.rate,
+            duration=duration,
+            noise=args.noise,
+            seed=args.seed,
+            ground=ground,
+            rtol=args.rtol,
+            atol=args.atol,
+            max_steps=args.max_steps,
+        )
+    except ValueError as e:
+        hint = " (--no-ground)" if ground and "ground" in str(e) else ""
+        raise CLIError(f"{e}{hint}") from None
+
+    n_kept = len(np.unique(data.times))
+    header = (
+        f"{rel.label}; {model.label}; ground {'on' if ground else 'off'}; duration {duration:g} s"
+    )
+    lines = [
+        header,
+        *([release_line(rel.throw)] if rel.throw is not None else []),
+        *model.lines,
+        *([wind_line(args.wind, rel.state0)] if args.wind is not None else []),
+        *environment_lines,
+        f"markers      {markers.shape[0]} ({markers_label})",
+        f"samples      {n_kept} times at {args.rate:g} Hz x {markers.shape[0]} markers = "
+        f"{len(data)} rows; noise {args.noise:g} m (seed {args.seed})",
+    ]
+    if n_kept < n_times:
+        last = float(data.times.max()) if len(data) else math.nan
+        why = "landed" if ground else "the solve stopped"
+        lines.append(
+            f"note         {why}: {n_times - n_kept} later times left out (last {last:g} s)"
+        )
+    if args.coefficients == "reconstructed":
+        lines.append("note: " + RECONSTRUCTED_NOTE)
+    print("\n".join(lines))
+    if len(data) == 0:
+        print(f"{PROG}: synth failed: no sample could be simulated", file=sys.stderr)
+        return 1
+
+    written = []
+    with writing():
+        write_flight_csv(args.csv, data)
+        written.append(str(args.csv))
+        if args.write_markers is not None:
+            write_markers_json(args.write_markers, markers)
+            written.append(str(args.write_markers))
+    print("wrote        " + ", ".join(written))
+    return 0
+
+
+add_parser = add  # the name some callers use

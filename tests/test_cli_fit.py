@@ -1,0 +1,131 @@
+"""Tests of ``frisbee synth`` and ``frisbee fit``: a noise-free round trip on a
+short paper flight recovers the coefficients, the JSON layout, the figure, and
+one-line errors for bad inputs.
+
+Two compiled shapes only: one synthesis (bffl8, 0.5 s at 120 Hz, ground off)
+and one fit (that flight, C_lo and C_la free).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+import frisbee_jax.cli as cli
+from frisbee_jax.cli import fit as fit_command
+from frisbee_jax.cli import main
+from frisbee_jax.cli import synth as synth_command
+from frisbee_jax.discs import coefficients_to_json
+from tests.test_cli import assert_one_error_line
+
+FREE = ("C_lo", "C_la")
+PERTURB = {"C_lo": 1.2, "C_la": 0.85}  # start = truth * factor
+
+
+@pytest.fixture(autouse=True)
+def _registered(monkeypatch):
+    """Registers the two commands in the command table if it lacks them."""
+    commands = tuple(cli._COMMANDS)
+    for module in (synth_command, fit_command):
+        if module not in commands:
+            commands += (module,)
+    monkeypatch.setattr(cli, "_COMMANDS", commands)
+
+
+@pytest.fixture(scope="module")
+def round_trip(tmp_path_factory):
+    """synth (noise-free) then fit from perturbed coefficients, once for the module."""
+    d = tmp_path_factory.mktemp("fit")
+    truth = fj.paper_flight("bffl8").reconstructed
+    start = coefficients_to_json(truth)
+    for name, factor in PERTURB.items():
+        start[name] *= factor
+    (d / "start.json").write_text(json.dumps(start))
+    paths = {k: d / f"{k}" for k in ("flight.csv", "markers.json", "fit.json", "fit.png")}
+    mp = pytest.MonkeyPatch()
+    mp.setattr(cli, "_COMMANDS", (*cli._COMMANDS, synth_command, fit_command))
+    try:
+        synth_rc = main(
+            ["synth", "--markers", "default", "--write-markers", str(paths["markers.json"]),
+             "--flight", "bffl8", "--coefficients", "reconstructed", "--duration", "0.5",
+             "--noise", "0", "--csv", str(paths["flight.csv"])]
+        )  # fmt: skip
+        fit_rc = main(
+            ["fit", "--markers", str(paths["markers.json"]), str(paths["flight.csv"]),
+             "--coefficients", str(d / "start.json"), "--free", ",".join(FREE),
+             "--json", str(paths["fit.json"]), "--plot", str(paths["fit.png"])]
+        )  # fmt: skip
+    finally:
+        mp.undo()
+    return truth, synth_rc, fit_rc, paths
+
+
+def test_synth_writes_the_paper_flight(round_trip):
+    truth, synth_rc, _, paths = round_trip
+    assert synth_rc == 0
+    np.testing.assert_array_equal(fj.read_markers_json(paths["markers.json"]), fj.DEFAULT_MARKERS)
+    data = fj.read_flight_csv(paths["flight.csv"], 3)
+    # 0.5 s at 120 Hz: times k/120, k = 0..60, three markers each, ground off.
+    assert len(data) == 61 * 3
+    np.testing.assert_array_equal(np.unique(data.times), np.arange(61) / 120)
+    direct = fj.synthesize(
+        fj.paper_flight("bffl8").state0, truth, duration=0.5, noise=0.0, ground=False
+    )
+    # The CSV's repr() round-trips float64 and the solve is the same: exact.
+    np.testing.assert_array_equal(data.xyz, direct.xyz)
+
+
+def test_fit_recovers_the_coefficients_and_writes_json(round_trip, capsys):
+    truth, _, fit_rc, paths = round_trip
+    assert fit_rc == 0
+    result = json.loads(paths["fit.json"].read_text())
+    for key in ("coefficients", "std_errors", "initial_states", "rms_m", "rms_per_flight_m"):
+        assert key in result
+    assert result["status"] == "successful"
+    assert list(result["coefficients"]) == list(FREE) == list(result["std_errors"])
+    for name in FREE:
+        # Noise-free data made with the fit's own solver settings: the optimum is
+        # the truth up to the LM termination (1e-8 relative) and the solver error.
+        assert result["coefficients"][name] == pytest.approx(float(getattr(truth, name)), rel=1e-6)
+    assert len(result["initial_states"]) == 1
+    assert list(result["initial_states"][0]) == list(fj.STATE_NAMES)
+    y0 = np.asarray(fj.paper_flight("bffl8").state0.to_array())
+    got = np.array(list(result["initial_states"][0].values()))
+    # The spin angle gamma comes from the markers, so only modulo 2 pi.
+    got[8] = y0[8] + np.angle(np.exp(1j * (got[8] - y0[8])))
+    # The release state too (angles in rad, rates in rad/s): same argument.
+    np.testing.assert_allclose(got, y0, rtol=1e-6, atol=1e-7)
+    # Noise-free: the residual is at the solver's error, far below a 1 mm marker noise.
+    assert result["rms_m"] < 1e-6 and len(result["rms_per_flight_m"]) == 1
+    assert result["rms_per_flight_m"][0] == pytest.approx(result["rms_m"], rel=1e-12)
+
+
+def test_fit_plot_is_a_png(round_trip):
+    png = round_trip[3]["fit.png"].read_bytes()
+    assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 10_000
+
+
+def test_bad_flight_csv_is_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,marker,x,y\n0,0,1,2\n")
+    assert main(["fit", "--markers", "default", str(bad)]) == 2
+    assert_one_error_line(capsys.readouterr().err, "missing column(s) z")
+
+
+def test_missing_markers_file_is_one_line(tmp_path, capsys):
+    rc = main(["synth", "--markers", str(tmp_path / "none.json"), "--csv", str(tmp_path / "f.csv")])
+    assert rc == 2
+    assert_one_error_line(capsys.readouterr().err, "none.json")
+    assert not (tmp_path / "f.csv").exists()
+
+
+def test_bad_free_name_is_one_line(tmp_path, capsys):
+    assert main(["fit", "--markers", "default", "x.csv", "--free", "C_lo,C_xx"]) == 2
+    assert_one_error_line(capsys.readouterr().err, "'C_xx'")
+
+
+def test_write_markers_only(tmp_path, capsys):
+    path = tmp_path / "m.json"
+    assert main(["synth", "--markers", "default", "--write-markers", str(path)]) == 0
+    np.testing.assert_array_equal(fj.read_markers_json(path), fj.default_markers())
