@@ -289,7 +289,8 @@ def _random_search(evaluate, model, free, bounds, n, seed, chunk=256):
     rng = np.random.default_rng(seed + 1)
     u = rng.uniform(1e-6, 1 - 1e-6, size=(n, len(free)))
     zs = jnp.asarray(np.log(u / (1 - u)))
-    size = min(chunk, n)
+    # A fixed chunk, padded: one compilation whatever the budget.
+    size = chunk
     pad = (-n) % size
     zs_p = jnp.concatenate([zs, jnp.repeat(zs[:1], pad, axis=0)])
     losses, values = [], []

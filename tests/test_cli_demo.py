@@ -1,24 +1,51 @@
-"""Tests of ``frisbee demo``: its files and table, and that it samples bffl8 as
-``frisbee simulate`` does."""
+"""Tests of ``frisbee demo``: its designed maximal-range throw, its files and table,
+and that it samples bffl8 as ``frisbee simulate`` does.  One run of the demo (with
+the design: about two minutes here) serves every check."""
 
+import json
 import os
 import re
 
+import pytest
+
 import frisbee_jax as fj
 from frisbee_jax.cli import main
-from tests.test_cli import PAPER_RECONSTRUCTED, read_csv
+from tests.test_cli import PAPER_RECONSTRUCTED, PNG_SIGNATURE, read_csv
 
 
-def test_demo_writes_plots_csvs_and_table(tmp_path, capsys):
+@pytest.mark.slow
+def test_demo_designs_a_throw_and_writes_plots_csvs_and_table(tmp_path, capsys):
     out_dir = tmp_path / "demo"
     assert main(["demo", "--out", str(out_dir)]) == 0
-    out = capsys.readouterr().out
+    captured = capsys.readouterr()
+    out = captured.out
     names = {f"{f}_{w}.csv" for f in fj.FLIGHTS for w in fj.COEFFICIENT_SETS}
     names |= {f"{f}_{kind}.png" for f in fj.FLIGHTS for kind in ("states", "path")}
+    names |= {"design_range.json", "design_range.png"}
     assert set(os.listdir(out_dir)) == names | {"summary.txt"}
+
+    # The designed throw: fixed fields exact, a landed flight, reported in the summary
+    # (printed with %.6g) next to the random search of the same budget.
+    design = json.loads((out_dir / "design_range.json").read_text())
+    assert design["objective"] == "range" and design["status"] == "landed"
+    throw = design["throw"]
+    assert (throw["speed"], throw["spin"], throw["heading"]) == (20.0, -80.0, 0.0)
+    assert design["value"] == pytest.approx(design["outcome"]["range"], rel=1e-12)
+    rs = design["random_search_best"]
+    assert rs["n"] == 4 * len(design["history"])
+    row = re.search(r"^range\s+(\S+) m \(gradient descent: 4 starts", out, re.M)
+    assert row and float(row[1]) == pytest.approx(design["value"], rel=1e-5)
+    row = re.search(rf"^random\s+(\S+) m \(best of {rs['n']} random throws", out, re.M)
+    assert row and float(row[1]) == pytest.approx(rs["value"], rel=1e-5)
+    # The headline: gradient descent beats the random search of the same budget
+    # (seed 0: 32.25 m vs 29.04 m, a margin far beyond rounding differences).
+    assert design["value"] > rs["value"] + 1.0
+    assert "gradient descent is better" in out
+    # Progress went to stderr, not into the summary.
+    assert "design step 1/40" in captured.err and "design step" not in out
     for name in names:
         if name.endswith(".png"):
-            assert (out_dir / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+            assert (out_dir / name).read_bytes()[:8] == PNG_SIGNATURE
     # bffl8 is sampled every 10 ms as `simulate` does; fssh3 (0.5 s) every 5 ms.
     assert main([*PAPER_RECONSTRUCTED, "--csv", str(tmp_path / "s.csv")]) == 0
     demo_csv = (out_dir / "bffl8_reconstructed.csv").read_bytes()

@@ -243,6 +243,7 @@ def wind_spec(text: str) -> WindSpec:
 _GLUE_OPTIONS = (
     "--state", "--throw", "--wind", "--air-density", "--altitude", "--temperature",
     "--gravity", "--t-end", "--dt", "--rtol", "--atol", "--max-steps", "--chunk-size",
+    "--x", "--y", "--z-min", "--flight-time", "--min-range", "--radius", "--seed",
 )  # fmt: skip
 _NEGATIVE = re.compile(r"^-\.?\d")
 

@@ -1,15 +1,22 @@
-"""``frisbee demo``: the paper's two flights with both coefficient presets,
-compared with the numbers of the paper's section 4."""
+"""``frisbee demo``: a maximal-range throw designed by gradient descent on the
+default disc (the headline feature), then the paper's two flights with both
+coefficient presets, compared with the numbers of the paper's section 4."""
 
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
 from .. import (
     COEFFICIENT_SETS,
+    DEFAULT_DISC,
     FLIGHTS,
     STATE_NAMES,
+    Environment,
+    Range,
+    design_throw,
+    disc_preset,
     output_times,
     paper_flight,
     plot_path,
@@ -17,13 +24,34 @@ from .. import (
     save_figure,
     simulate,
 )
-from .._io import write_csv, write_text
+from .._io import json_safe, write_csv, write_json, write_text
 from ._common import (
     PROG,
+    SUMMARY_WIDTH,
+    THROW_UNITS,
     Formatter,
+    wrap,
     writing,
 )
 from ._help import RECONSTRUCTED_NOTE
+from .design import (
+    DEFAULT_MAX_STEPS,
+    T_END,
+    design_figure,
+    design_lines,
+    designed_flight,
+    progress_printer,
+)
+
+# The demo's design: a maximal-range throw on the default disc, a strong backhand
+# (20 m/s, spin -80 rad/s along +x) with the angles and the height free in their
+# default bounds; a budget that keeps the demo at a couple of minutes on two cores.
+DESIGN_FREE = ("launch_angle", "nose", "roll", "height")
+DESIGN_FIXED = {"speed": 20.0, "spin": -80.0, "heading": 0.0}
+DESIGN_STARTS = 4
+DESIGN_STEPS = 40
+DESIGN_TOL = 1e-6
+DESIGN_DT = 0.05  # [s]
 
 # The paper's section-4 numbers (None where the paper gives none).
 PAPER_SECTION4 = {
@@ -39,8 +67,21 @@ PAPER_SECTION4 = {
 }
 
 
+_FIXED_TEXT = ", ".join(f"{k} {v:g} {THROW_UNITS[k]}" for k, v in DESIGN_FIXED.items())
+_DESIGN_TEXT = (
+    f"Design a maximal-range throw by gradient descent through the solver on the default "
+    f"disc {DEFAULT_DISC} ({_FIXED_TEXT} fixed; "
+    f"{', '.join(DESIGN_FREE)} free; {DESIGN_STARTS} starts x {DESIGN_STEPS} steps, rtol = atol "
+    f"= {DESIGN_TOL:g}), compared with a random search of the same number of flights "
+    "('frisbee design' does this for any objective).  Writes design_range.json and "
+    "design_range.png (the flight and the convergence) into DIR.  --no-design skips it (it "
+    "takes most of the demo's time: about two minutes on two cores)."
+)
+
 DESCRIPTION = f"""\
-Simulate the paper's two flights (fssh3 for 0.5 s, bffl8 for 1.0 s, ground off, as in
+{wrap("", _DESIGN_TEXT)}
+
+Then simulate the paper's two flights (fssh3 for 0.5 s, bffl8 for 1.0 s, ground off, as in
 section 4) with both coefficient sets, table1 (as printed) and reconstructed, and compare
 them with the numbers of the paper's section 4.
 
@@ -55,7 +96,7 @@ bffl8, so that all runs of one set share one compiled solver), <flight>_states.p
 def add(subparsers) -> None:
     p = subparsers.add_parser(
         "demo",
-        help="the paper's flights with both coefficient sets vs section 4",
+        help="a designed maximal-range throw; the paper's flights vs section 4",
         description=DESCRIPTION,
         formatter_class=Formatter,
     )
@@ -65,6 +106,12 @@ def add(subparsers) -> None:
         default=Path("frisbee-output"),
         metavar="DIR",
         help="output directory (default: frisbee-output)",
+    )
+    p.add_argument(
+        "--no-design",
+        dest="design",
+        action="store_false",
+        help="skip the designed maximal-range throw (the paper's flights only)",
     )
     p.set_defaults(run=run)
 
@@ -112,8 +159,52 @@ def _demo_table(results) -> list[str]:
     return lines
 
 
+def _design_range():
+    """The demo's design (see DESIGN_*), its objective and the designed flight."""
+    preset = disc_preset(DEFAULT_DISC)
+    objective = Range()
+    print(
+        f"{PROG} demo: designing a maximal-range throw on the {DEFAULT_DISC} disc "
+        f"({DESIGN_STARTS} starts x {DESIGN_STEPS} steps, then a random search of the same "
+        "budget; the first step compiles the reverse-mode solve: about a minute)",
+        file=sys.stderr,
+        flush=True,
+    )
+    show, done = progress_printer(objective, DESIGN_STEPS)
+    try:
+        result = design_throw(
+            objective, preset.coefficients, preset.disc, Environment(),
+            free=DESIGN_FREE, fixed=DESIGN_FIXED, starts=DESIGN_STARTS, steps=DESIGN_STEPS,
+            dt=DESIGN_DT, t_end=T_END, rtol=DESIGN_TOL, atol=DESIGN_TOL,
+            max_steps=DEFAULT_MAX_STEPS, progress=show,
+        )  # fmt: skip
+    finally:
+        done()
+    trajectory = None
+    if result.throw:
+        trajectory = designed_flight(
+            result, preset.coefficients, preset.disc, Environment(),
+            t_end=T_END, rtol=DESIGN_TOL, atol=DESIGN_TOL, max_steps=DEFAULT_MAX_STEPS,
+        )  # fmt: skip
+    return result, objective, trajectory
+
+
+def _design_block(result, objective) -> list[str]:
+    head = wrap(
+        "",
+        f"Throw design: maximal range on the {DEFAULT_DISC} disc by gradient descent through "
+        f"the solver ({_FIXED_TEXT} fixed; {', '.join(DESIGN_FREE)} free)",
+        width=SUMMARY_WIDTH,
+    )
+    return [head, *design_lines(result, objective, DESIGN_STARTS, DESIGN_STEPS)]
+
+
 def run(args) -> int:
     out: Path = args.out
+    start = time.perf_counter()
+    design = _design_range() if args.design else None
+    if args.design:
+        print(f"{PROG} demo: simulating the paper's flights", file=sys.stderr, flush=True)
     results = {}
     for which in COEFFICIENT_SETS:
         for flight_name in FLIGHTS:
@@ -144,11 +235,23 @@ def run(args) -> int:
                 save_figure(fig, out / name)
                 written.append(name)
         table = _demo_table(results)
+        if design is not None:
+            result, objective, trajectory = design
+            write_json(out / "design_range.json", json_safe(result.as_json()))
+            title = f"{PROG} demo: maximal-range throw on the {DEFAULT_DISC} disc"
+            fig = design_figure(result, objective, trajectory, title=title)
+            save_figure(fig, out / "design_range.png")
+            written += ["design_range.json", "design_range.png"]
+            table = [*_design_block(result, objective), "", *table]
         write_text(out / "summary.txt", "\n".join(table) + "\n")
         written.append("summary.txt")
 
     print("\n".join(table))
     print(f"wrote into {out}: {', '.join(written)}")
+    print(f"time         {time.perf_counter() - start:.1f} s")
+    if design is not None and not design[0].throw:
+        print(f"{PROG}: design failed: {design[0].status}", file=sys.stderr)
+        return 1
     failed = [
         f"{f} {w}: {t.status_name}"
         for (f, w), (_, t) in results.items()

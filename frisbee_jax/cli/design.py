@@ -1,0 +1,541 @@
+"""``frisbee design``: a release designed by gradient descent through the solver
+(:func:`frisbee_jax.design_throw`) for one objective, written as JSON and
+optionally as a figure of the designed flight and the convergence.
+
+The figure and the summary lines are shared with ``frisbee demo``
+(:func:`design_figure`, :func:`design_lines`)."""
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from matplotlib.ticker import MaxNLocator
+
+from .. import (
+    DEFAULT_BOUNDS,
+    DEFAULT_DISC,
+    DESIGN_FIELDS,
+    THROW_FIELDS,
+    Curve,
+    Hover,
+    Range,
+    Target,
+    Throw,
+    design_throw,
+    plot_path,
+    save_figure,
+    simulate,
+)
+from .._io import json_safe, write_json
+from ._common import (
+    PROG,
+    SUMMARY_WIDTH,
+    THROW_UNITS,
+    CLIError,
+    Formatter,
+    add_environment_options,
+    add_model_options,
+    add_t_end_option,
+    check_plot_path,
+    finite_float,
+    positive_float,
+    positive_int,
+    throw_fields,
+    wrap,
+    writing,
+)
+from ._help import ENVIRONMENT_HELP, MODEL_HELP, RECONSTRUCTED_NOTE
+from ._resolve import aero, environment, release_line
+
+OBJECTIVES = ("range", "target", "curve", "hover")
+DEFAULT_STARTS = 8
+DEFAULT_STEPS = 100
+DEFAULT_TOL = 1e-6  # looser than simulate's 1e-8: every step is a reverse-mode solve
+DEFAULT_DT = 0.05  # [s]
+DEFAULT_MAX_STEPS = 4096  # design_throw's: the reverse pass checkpoints this budget
+T_END = 20.0  # [s]
+PLOT_DT = 0.01  # [s], output spacing of the re-simulated flight in the figure
+
+# Which objective options each objective requires and accepts.
+_REQUIRED = {"range": (), "target": ("x", "y"), "curve": ("direction",),
+             "hover": ("x", "y", "radius")}  # fmt: skip
+_OPTIONAL = {"range": (), "target": ("flight_time",), "curve": ("min_range",),
+             "hover": ("z_min",)}  # fmt: skip
+_OBJECTIVE_OPTIONS = ("x", "y", "radius", "z_min", "direction", "flight_time", "min_range")
+# What the objective's value measures, for the summary and the figure.
+VALUE_LABELS = {
+    "range": ("range", "m"),
+    "target": ("squared miss", "m^2"),
+    "curve": ("heading change", "rad"),
+    "hover": ("time inside", "s"),
+}
+
+_BOUNDS_TEXT = ", ".join(f"{k} {lo:g}:{hi:g}" for k, (lo, hi) in DEFAULT_BOUNDS.items())
+DESCRIPTION = f"""\
+Design a release by gradient descent through the solver: several random starts at once
+(Adam on the free Throw fields, each kept inside its bounds by a smooth sigmoid map),
+each step a reverse-mode derivative of the whole flight to the exact landing.  The best
+start is re-simulated and compared with a random search of the same number of flights
+in the same bounds.
+
+Objectives (positional):
+  range                 maximise the horizontal distance from release to landing [m].
+  target --x X --y Y [--flight-time T]
+                        land at (X, Y) [m]: minimise the squared miss [m^2]
+                        (plus 10 (t_land - T)^2 with a flight time T [s]).
+  curve --direction left|right [--min-range R]
+                        maximise the heading change of the flight to that side [rad]
+                        (left = counter-clockwise from above); with R [m], a quadratic
+                        penalty below range R.
+  hover --x X --y Y --radius R [--z-min Z]
+                        maximise the time [s] spent within R [m] of (X, Y) horizontally
+                        at height z >= Z [m] (default 0.5) before landing.
+
+Design variables (Throw fields; see 'frisbee simulate --help' for their meaning):
+  --free NAME,...       the fields to optimise; default: those of
+{wrap(" " * 24, ", ".join(DESIGN_FIELDS) + " that are not fixed.")}
+  --fix NAME=VALUE[,...]
+                        (repeatable) fields held at exactly VALUE; every other field
+                        that is not free keeps its Throw default.
+  --bounds NAME=LO:HI   (repeatable) bounds of a free field; defaults:
+{wrap(" " * 24, _BOUNDS_TEXT + ".")}
+                        x, y, phi_dot, theta_dot, spin_angle have none: give --bounds
+                        to free them.
+
+{MODEL_HELP}
+  Without --disc/--coefficients: the disc {DEFAULT_DISC}; table1/reconstructed are the bffl8 row.
+
+{ENVIRONMENT_HELP}
+Budget: --starts N starts (default {DEFAULT_STARTS}) of at most --steps N steps (default
+{DEFAULT_STEPS}; it stops earlier once no start improves), --seed S for the starts and the
+random search.  The first step compiles the reverse-mode solve: about a minute on two
+cores.  Progress goes to stderr.
+
+Outputs (written atomically):
+  --json PATH           {{"objective", "value", "loss", "throw": {{field: value}},
+                        "state0": {{12 states}}, "outcome": {{t_land, x_land, y_land, range,
+                        ...}}, "random_search_best", "history" (best loss per step),
+                        "status", ...}}; non-finite numbers are null.
+  --plot PATH           the designed flight (top and side views, with the target or the
+                        hover region) and the convergence (.png, .pdf or .svg).
+
+Exit status: 0 success; 1 no start produced a valid flight (the JSON and figure are still
+written) or an unwritable file; 2 bad arguments or inputs.
+"""
+
+
+def bounds_spec(text: str) -> tuple[str, tuple[float, float]]:
+    """``NAME=LO:HI`` as ``(name, (lo, hi))``."""
+    name, sep, spec = (s.strip() for s in text.partition("="))
+    parts = spec.split(":")
+    if not sep or len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=LO:HI (e.g. speed=10:25)")
+    if name not in THROW_FIELDS:
+        raise argparse.ArgumentTypeError(
+            f"unknown field {name!r}; expected one of {', '.join(THROW_FIELDS)}"
+        )
+    try:
+        lo, hi = finite_float(parts[0]), finite_float(parts[1])
+    except argparse.ArgumentTypeError as e:
+        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    if not lo < hi:
+        raise argparse.ArgumentTypeError(f"{name}: LO must be below HI, got {lo:g}:{hi:g}")
+    return name, (lo, hi)
+
+
+def field_list(text: str) -> tuple[str, ...]:
+    """``NAME,...`` over the Throw fields."""
+    names = tuple(s.strip() for s in text.split(","))
+    for name in names:
+        if name not in THROW_FIELDS:
+            raise argparse.ArgumentTypeError(
+                f"unknown field {name!r}; expected some of {', '.join(THROW_FIELDS)}"
+            )
+    repeated = sorted({n for n in names if names.count(n) > 1})
+    if repeated:
+        raise argparse.ArgumentTypeError(f"{', '.join(repeated)} given twice")
+    return names
+
+
+def non_negative_float(text: str) -> float:
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def add(subparsers) -> None:
+    p = subparsers.add_parser(
+        "design",
+        help="design a throw by gradient descent (range, target, curve, hover)",
+        description=DESCRIPTION,
+        formatter_class=Formatter,
+    )
+    p.add_argument("objective", choices=OBJECTIVES, help="what to optimise (see above)")
+    what = p.add_argument_group("objective options")
+    what.add_argument("--x", type=finite_float, metavar="X", help="target / region x [m]")
+    what.add_argument("--y", type=finite_float, metavar="Y", help="target / region y [m]")
+    what.add_argument("--radius", type=positive_float, metavar="R", help="hover radius [m]")
+    what.add_argument("--z-min", type=finite_float, metavar="Z", help="hover floor [m] (0.5)")
+    what.add_argument("--direction", choices=("left", "right"), help="curve direction")
+    what.add_argument(
+        "--flight-time", type=positive_float, metavar="T", help="target flight time [s]"
+    )
+    what.add_argument(
+        "--min-range", type=non_negative_float, metavar="R", help="curve minimum range [m]"
+    )
+    var = p.add_argument_group("design variables")
+    var.add_argument("--free", type=field_list, metavar="NAME,...", help="fields to optimise")
+    var.add_argument(
+        "--fix", action="append", type=throw_fields, metavar="NAME=VALUE[,...]",
+        help="a field held fixed (repeatable)",
+    )  # fmt: skip
+    var.add_argument(
+        "--bounds", action="append", type=bounds_spec, metavar="NAME=LO:HI",
+        help="bounds of a free field (repeatable)",
+    )  # fmt: skip
+    add_model_options(
+        p,
+        disc_help=f"disc preset or coefficients file (default {DEFAULT_DISC})",
+        coefficients_help="paper coefficient set (the bffl8 row) or file; "
+        "'reconstructed' is a hypothesis, see above",
+    )
+    add_environment_options(p)
+    budget = p.add_argument_group("budget and solver")
+    budget.add_argument(
+        "--starts", type=positive_int, default=DEFAULT_STARTS, metavar="N",
+        help=f"random starts optimised together (default {DEFAULT_STARTS})",
+    )  # fmt: skip
+    budget.add_argument(
+        "--steps", type=positive_int, default=DEFAULT_STEPS, metavar="N",
+        help=f"most optimiser steps (default {DEFAULT_STEPS})",
+    )  # fmt: skip
+    budget.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (0)")
+    add_t_end_option(budget, default=T_END, help=f"latest landing time [s] (default {T_END:g})")
+    budget.add_argument(
+        "--dt", type=positive_float, default=DEFAULT_DT, metavar="DT",
+        help=f"output grid of the objectives [s] (default {DEFAULT_DT:g})",
+    )  # fmt: skip
+    for name, kind in (("rtol", "relative"), ("atol", "absolute")):
+        budget.add_argument(
+            f"--{name}", type=positive_float, default=DEFAULT_TOL, metavar=name[0].upper(),
+            help=f"{kind} tolerance of the solver (default {DEFAULT_TOL:g})",
+        )  # fmt: skip
+    budget.add_argument(
+        "--max-steps", type=positive_int, default=DEFAULT_MAX_STEPS, metavar="N",
+        help=f"solver step budget per flight (default {DEFAULT_MAX_STEPS})",
+    )  # fmt: skip
+    p.add_argument("--json", type=Path, required=True, metavar="PATH", help="the result")
+    p.add_argument("--plot", type=Path, metavar="PATH", help="a figure (.png/.pdf/.svg)")
+    p.set_defaults(run=run)
+
+
+def _option(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def build_objective(args):
+    """The objective of the positional argument and its options."""
+    kind = args.objective
+    for name in _REQUIRED[kind]:
+        if getattr(args, name) is None:
+            raise CLIError(f"the {kind} objective requires {_option(name)}")
+    allowed = _REQUIRED[kind] + _OPTIONAL[kind]
+    for name in _OBJECTIVE_OPTIONS:
+        if name not in allowed and getattr(args, name) is not None:
+            users = [k for k in OBJECTIVES if name in _REQUIRED[k] + _OPTIONAL[k]]
+            raise CLIError(
+                f"argument {_option(name)}: not used by the {kind} objective "
+                f"(only by {' and '.join(users)})"
+            )
+    if kind == "range":
+        return Range()
+    if kind == "target":
+        return Target(x=args.x, y=args.y, flight_time=args.flight_time)
+    if kind == "curve":
+        return Curve(direction=args.direction, min_range=args.min_range)
+    z_min = {} if args.z_min is None else {"z_min": args.z_min}
+    return Hover(x=args.x, y=args.y, radius=args.radius, **z_min)
+
+
+def design_variables(args) -> tuple[tuple[str, ...], dict, dict]:
+    """``(free, fixed, bounds)`` of ``--free``, ``--fix`` and ``--bounds``, checked."""
+    fixed: dict[str, float] = {}
+    for group in args.fix or ():
+        for name, value in group.items():
+            if name in fixed:
+                raise CLIError(f"argument --fix: {name} is given twice")
+            fixed[name] = value
+    bounds: dict[str, tuple[float, float]] = {}
+    for name, lohi in args.bounds or ():
+        if name in bounds:
+            raise CLIError(f"argument --bounds: {name} is given twice")
+        bounds[name] = lohi
+    if args.free is not None:
+        free = args.free
+        both = [n for n in free if n in fixed]
+        if both:
+            raise CLIError(
+                f"argument --fix: {', '.join(both)} cannot be both free (--free) and fixed"
+            )
+    else:
+        free = tuple(f for f in DESIGN_FIELDS if f not in fixed)
+    if not free:
+        raise CLIError("argument --fix: nothing to design: every design field is fixed")
+    for name in bounds:
+        if name not in free:
+            raise CLIError(f"argument --bounds: {name} is not free (bounds apply to free fields)")
+    for name in free:
+        if name not in bounds and name not in DEFAULT_BOUNDS:
+            raise CLIError(
+                f"argument --free: {name} has no default bounds; give --bounds {name}=LO:HI"
+            )
+    height = fixed.get("height")
+    if height is not None and height <= 0:
+        raise CLIError(f"argument --fix: height {height:g} m is at or below the ground")
+    if "height" in bounds and bounds["height"][0] <= 0:
+        raise CLIError("argument --bounds: height must stay above the ground (LO > 0)")
+    return free, fixed, bounds
+
+
+def value_label(objective) -> str:
+    """``"range [m]"`` etc. for the objective's value."""
+    what, unit = VALUE_LABELS.get(objective.name, (objective.name, ""))
+    return f"{what} [{unit}]" if unit else what
+
+
+def _sign(objective) -> float:
+    # history holds losses; the value is -loss for a maximised objective.
+    return -1.0 if objective.sense == "max" else 1.0
+
+
+def designed_flight(result, coefficients, disc, env, *, t_end, rtol, atol, max_steps):
+    """The designed release re-simulated on a fine grid (``PLOT_DT``) for the figure."""
+    throw = Throw(**result.throw)
+    return simulate(
+        throw.to_state().to_array(), coefficients, disc, env,
+        t_end=t_end, dt=PLOT_DT, ground=True, rtol=rtol, atol=atol, max_steps=max_steps,
+    )  # fmt: skip
+
+
+def _mark_region(axes: dict, objective) -> None:
+    top, side = axes["top"], axes["side"]
+    if isinstance(objective, Target):
+        top.plot([objective.x], [objective.y], "X", color="C3", ms=11, label="target")
+        side.plot([objective.x], [0.0], "X", color="C3", ms=11, label="target")
+    elif isinstance(objective, Hover):
+        x, y, r, z_min = objective.x, objective.y, objective.radius, objective.z_min
+        top.add_patch(Circle((x, y), r, color="C3", alpha=0.15, label=f"region (R = {r:g} m)"))
+        top.plot([x], [y], "+", color="C3", ms=10)
+        side.axvspan(x - r, x + r, color="C3", alpha=0.12, label="region x extent")
+        side.axhline(z_min, color="C3", ls="--", lw=1.0, label=f"z_min = {z_min:g} m")
+    else:
+        return
+    for ax in (top, side):
+        ax.legend(fontsize="small", loc="best")
+
+
+def design_figure(result, objective, trajectory, *, title: str) -> Figure:
+    """The designed flight (top and side views via :func:`plot_path`, with the target
+    point or the hover region) and the convergence: the best value over all starts
+    after each step, and the random search's best as a horizontal line.
+
+    Args:
+        result: a :class:`~frisbee_jax.DesignResult`.
+        objective: its objective.
+        trajectory: the designed flight (:func:`designed_flight`), or None when no
+            start produced a valid flight (then only the convergence is drawn).
+        title: the figure title.
+    """
+    fig = Figure(figsize=(13.0, 7.0), layout="constrained")
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.25, 1.0))
+    if trajectory is not None:
+        plot_path(trajectory, label="designed throw", fig=fig)
+        # plot_path lays its two views out over the whole figure: move them left.
+        views = {ax.get_title(loc="left"): ax for ax in fig.axes}
+        axes = {"top": views["top view"], "side": views["side view"]}
+        axes["top"].set_subplotspec(grid[0, 0])
+        axes["side"].set_subplotspec(grid[1, 0])
+        _mark_region(axes, objective)
+    else:
+        ax = fig.add_subplot(grid[:, 0])
+        ax.text(0.5, 0.5, f"no designed flight:\n{result.status}", ha="center", va="center",
+                transform=ax.transAxes)  # fmt: skip
+        ax.set_axis_off()
+    conv = fig.add_subplot(grid[:, 1])
+    sign = _sign(objective)
+    history = sign * np.asarray(result.history, dtype=float)
+    steps = np.arange(1, len(history) + 1)
+    ok = np.isfinite(history)
+    conv.plot(steps[ok], history[ok], "o-", ms=3, label="gradient descent (best of all starts)")
+    rs = result.random_search_best
+    if rs is not None and rs.get("loss") is not None and math.isfinite(rs["loss"]):
+        conv.axhline(sign * rs["loss"], color="C3", ls="--",
+                     label=f"random search, best of {rs['n']} flights")  # fmt: skip
+    conv.set_title("convergence", loc="left", fontsize="medium")
+    conv.set_xlabel("optimiser step")
+    conv.xaxis.set_major_locator(MaxNLocator(integer=True))
+    conv.set_ylabel(value_label(objective))
+    if objective.sense == "min" and ok.any() and np.all(history[ok] > 0):
+        conv.set_yscale("log")
+    conv.grid(True, alpha=0.3)
+    if conv.get_legend_handles_labels()[0]:
+        conv.legend(fontsize="small", loc="best")
+    fig.suptitle(title)
+    return fig
+
+
+def _g(x, spec=".6g") -> str:
+    return "-" if x is None or not math.isfinite(x) else format(x, spec)
+
+
+def design_lines(result, objective, starts: int, steps: int) -> list[str]:
+    """The summary lines of a design: the value vs the random search, the designed
+    release, its landing and the status."""
+    what, unit = VALUE_LABELS.get(objective.name, (objective.name, ""))
+    rs = result.random_search_best or {}
+    rs_text = (
+        f"{_g(rs.get('value'))} {unit} (best of {rs['n']} random throws in the same bounds)"
+        if rs
+        else "- (no random search)"
+    )
+    better = ""
+    if rs.get("loss") is not None and math.isfinite(result.loss):
+        better = (
+            "; gradient descent is better"
+            if result.loss < rs["loss"]
+            else ("; the random search is better")
+        )
+    n_ok = sum(s == "ok" for s in result.start_status)
+    failed = [s for s in result.start_status if s != "ok"]
+    lines = [
+        f"{what:<12} {_g(result.value)} {unit} (gradient descent: {starts} starts, "
+        f"{result.steps} steps of at most {steps})",
+        wrap("random       ", rs_text + better, width=SUMMARY_WIDTH),
+    ]
+    if result.throw:
+        lines.append(release_line(Throw(**result.throw)))
+        o = result.outcome
+        landing = (
+            f"t = {_g(o['t_land'], '.4f')} s, x = {_g(o['x_land'], '.4f')} m, "
+            f"y = {_g(o['y_land'], '.4f')} m; range {_g(o['range'], '.4f')} m, max height "
+            f"{_g(o['max_height'], '.4f')} m, heading change {_g(o['heading_change'], '.4f')} rad"
+        )
+        lines.append(wrap("landing      ", landing, width=SUMMARY_WIDTH))
+        if "miss_distance" in o:
+            lines.append(f"miss         {_g(o['miss_distance'], '.4f')} m from the target")
+        if "time_inside_exact" in o:
+            lines.append(
+                f"time inside  {_g(o['time_inside_exact'], '.4f')} s (exact, from the output "
+                "grid; the objective's value is its smooth version)"
+            )
+    status = f"status       {result.status}; starts: {n_ok} ok"
+    if failed:
+        counts = {s: failed.count(s) for s in dict.fromkeys(failed)}
+        status += ", " + ", ".join(f"{v} {k}" for k, v in counts.items())
+    lines.append(status)
+    return lines
+
+
+def _describe_variables(free, fixed, bounds) -> str:
+    merged = {**DEFAULT_BOUNDS, **bounds}
+    text = "free " + ", ".join(
+        f"{n} {merged[n][0]:g}:{merged[n][1]:g} {THROW_UNITS[n]}" for n in free
+    )
+    if fixed:
+        text += "; fixed " + ", ".join(f"{n} {v:g} {THROW_UNITS[n]}" for n, v in fixed.items())
+    return text
+
+
+def progress_printer(objective, steps: int):
+    """A ``design_throw`` progress callable: the best value so far, on stderr (one
+    line updated in place on a terminal, every tenth of the budget otherwise)."""
+    tty = sys.stderr.isatty()
+    sign = _sign(objective)
+    label = value_label(objective)
+
+    def show(i: int, best: float) -> None:
+        line = f"design step {i}/{steps}: best {label} {_g(sign * best)}"
+        if tty:
+            print("\r" + line, end="", file=sys.stderr, flush=True)
+        elif i == 1 or i % max(1, steps // 10) == 0:
+            print(line, file=sys.stderr, flush=True)
+
+    def done() -> None:
+        if tty:
+            print(file=sys.stderr, flush=True)
+
+    return show, done
+
+
+def run(args) -> int:
+    check_plot_path(args.plot)
+    objective = build_objective(args)
+    free, fixed, bounds = design_variables(args)
+    model = aero(args)
+    env, environment_lines = environment(args)
+
+    start = time.perf_counter()
+    print(
+        f"{PROG} design: {objective.name}, {args.starts} starts x at most {args.steps} steps, "
+        "then a random search of the same budget (the first step compiles the reverse-mode "
+        "solve: about a minute)",
+        file=sys.stderr,
+        flush=True,
+    )
+    show, done = progress_printer(objective, args.steps)
+    try:
+        result = design_throw(
+            objective, model.coefficients, model.disc, env,
+            free=free, fixed=fixed, bounds=bounds, starts=args.starts, steps=args.steps,
+            seed=args.seed, dt=args.dt, t_end=args.t_end, rtol=args.rtol, atol=args.atol,
+            max_steps=args.max_steps, progress=show,
+        )  # fmt: skip
+    except ValueError as e:
+        raise CLIError(str(e)) from None
+    finally:
+        done()
+    ok = bool(result.throw)
+    trajectory = None
+    if ok and args.plot is not None:
+        trajectory = designed_flight(
+            result, model.coefficients, model.disc, env,
+            t_end=args.t_end, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
+        )  # fmt: skip
+
+    written = []
+    with writing():
+        write_json(args.json, json_safe(result.as_json()))
+        written.append(str(args.json))
+        if args.plot is not None:
+            title = f"{PROG} design {objective.name}: {model.label}"
+            save_figure(design_figure(result, objective, trajectory, title=title), args.plot)
+            written.append(str(args.plot))
+
+    lines = [
+        wrap("design       ", f"{objective.name}; {_describe_variables(free, fixed, bounds)}",
+             width=SUMMARY_WIDTH),
+        f"model        {model.label}; dt {args.dt:g} s, t_end {args.t_end:g} s; "
+        f"rtol {args.rtol:g}, atol {args.atol:g}; seed {args.seed}",
+        *model.lines,
+        *([f"wind         {args.wind.describe()}"] if args.wind is not None else []),
+        *environment_lines,
+        *design_lines(result, objective, args.starts, args.steps),
+    ]  # fmt: skip
+    if args.coefficients == "reconstructed":
+        lines.append(wrap("note: ", RECONSTRUCTED_NOTE, indent=6, width=SUMMARY_WIDTH))
+    lines += [
+        f"time         {result.seconds:.1f} s for the design, "
+        f"{time.perf_counter() - start:.1f} s in all",
+        "wrote        " + ", ".join(written),
+    ]
+    print("\n".join(lines))
+    if not ok:
+        print(f"{PROG}: design failed: {result.status}", file=sys.stderr)
+        return 1
+    return 0
