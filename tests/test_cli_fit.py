@@ -23,16 +23,6 @@ FREE = ("C_lo", "C_la")
 PERTURB = {"C_lo": 1.2, "C_la": 0.85}  # start = truth * factor
 
 
-@pytest.fixture(autouse=True)
-def _registered(monkeypatch):
-    """Registers the two commands in the command table if it lacks them."""
-    commands = tuple(cli._COMMANDS)
-    for module in (synth_command, fit_command):
-        if module not in commands:
-            commands += (module,)
-    monkeypatch.setattr(cli, "_COMMANDS", commands)
-
-
 @pytest.fixture(scope="module")
 def round_trip(tmp_path_factory):
     """synth (noise-free) then fit from perturbed coefficients, once for the module."""
@@ -43,21 +33,17 @@ def round_trip(tmp_path_factory):
         start[name] *= factor
     (d / "start.json").write_text(json.dumps(start))
     paths = {k: d / f"{k}" for k in ("flight.csv", "markers.json", "fit.json", "fit.png")}
-    mp = pytest.MonkeyPatch()
-    mp.setattr(cli, "_COMMANDS", (*cli._COMMANDS, synth_command, fit_command))
-    try:
-        synth_rc = main(
-            ["synth", "--markers", "default", "--write-markers", str(paths["markers.json"]),
-             "--flight", "bffl8", "--coefficients", "reconstructed", "--duration", "0.5",
-             "--noise", "0", "--csv", str(paths["flight.csv"])]
-        )  # fmt: skip
-        fit_rc = main(
-            ["fit", "--markers", str(paths["markers.json"]), str(paths["flight.csv"]),
-             "--coefficients", str(d / "start.json"), "--free", ",".join(FREE),
-             "--json", str(paths["fit.json"]), "--plot", str(paths["fit.png"])]
-        )  # fmt: skip
-    finally:
-        mp.undo()
+    assert synth_command in cli._COMMANDS and fit_command in cli._COMMANDS
+    synth_rc = main(
+        ["synth", "--markers", "default", "--write-markers", str(paths["markers.json"]),
+         "--flight", "bffl8", "--coefficients", "reconstructed", "--duration", "0.5",
+         "--noise", "0", "--csv", str(paths["flight.csv"])]
+    )  # fmt: skip
+    fit_rc = main(
+        ["fit", "--markers", str(paths["markers.json"]), str(paths["flight.csv"]),
+         "--coefficients", str(d / "start.json"), "--free", ",".join(FREE),
+         "--json", str(paths["fit.json"]), "--plot", str(paths["fit.png"])]
+    )  # fmt: skip
     return truth, synth_rc, fit_rc, paths
 
 
