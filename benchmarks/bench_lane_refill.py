@@ -15,7 +15,7 @@ Only the ground event is handled (no Euler-margin stop; a throw that reaches it
 would show as not landed), and only range and landing time are produced; the
 comparison is with ``_common.local_solve`` (final state only), same lanes.
 
-Usage: ``python benchmarks/bench_lane_refill.py [--n 8192] [--lanes 1024]``
+Usage: ``python benchmarks/bench_lane_refill.py [--n 8192] [--lanes 1024] [--float32]``
 """
 
 import argparse
@@ -153,6 +153,9 @@ def main():
     parser.add_argument("--n", type=int, default=8192)
     parser.add_argument("--lanes", type=int, default=1024)
     parser.add_argument("--repeats", type=int, default=2)
+    parser.add_argument(
+        "--float32", action="store_true", help="also time the refill loop in float32"
+    )
     args = parser.parse_args()
     header(f"lane refill prototype: {args.n} throws, {args.lanes} lanes")
     coefficients, disc = ultrastar()
@@ -176,9 +179,13 @@ def main():
         f"vmapped diffeqsolve, chunks of {args.lanes}": vmapped_chunks,
         f"lane refill, {args.lanes} lanes": lambda: refill(y0s, model),
     }
+    if args.float32:
+        y0s_32, model_32 = y0s.astype(jnp.float32), tree_cast(model, jnp.float32)
+        fns[f"lane refill, {args.lanes} lanes, float32"] = lambda: refill(y0s_32, model_32)
     wall, cpu, results = compare(fns, repeats=args.repeats)
     print(f"   {load_line()}")
-    (r_ref, t_ref, s_ref), (r_new, t_new, s_new) = (jax.device_get(results[k]) for k in fns)
+    names = list(fns)
+    (r_ref, t_ref, s_ref), (r_new, t_new, s_new) = (jax.device_get(results[k]) for k in names[:2])
     steps_equal = np.mean(s_ref == s_new)
     print(f"   same attempted step count for {steps_equal:.1%} of throws")
     print(
@@ -195,13 +202,19 @@ def main():
     print("\nraw times:")
     for k in fns:
         print(f"   {k:38s} wall {fmt_times(wall[k])}; CPU {fmt_times(cpu[k])}")
-    names = list(fns)
     base, new = median(cpu[names[0]]), median(cpu[names[1]])
     wall_ratio = median(wall[names[0]]) / median(wall[names[1]])
     print(
         f"\nthroughput [throws per CPU second]: vmapped {args.n / base:.1f}, "
         f"refill {args.n / new:.1f} -> refill speed-up {base / new:.2f}x (wall {wall_ratio:.2f}x)"
     )
+    if args.float32:
+        r32 = np.asarray(results[names[2]][0], np.float64)
+        t32 = median(cpu[names[2]])
+        print(
+            f"   refill float32: {args.n / t32:.1f} throws per CPU second, {base / t32:.2f}x the "
+            f"vmapped float64 solve; max |range - float64| {np.nanmax(np.abs(r32 - r_ref)):.1e} m"
+        )
 
 
 if __name__ == "__main__":
