@@ -214,7 +214,8 @@ def numpy_vector_field(t, y, c, p):
     qAd = 0.5 * rho * V**2 * A * d
     sigma = math.sqrt(d / (g if g > 0 else 1.0))
     spin_sigma = sigma if c["spin_scale"] == "sqrt(d/g)" else 1.0
-    M1 = qAd * c["C_Rg"] * spin_sigma * gamma_dot
+    magnus_spin = omega3 if c.get("magnus_rate", "gamma_dot") == "omega3" else gamma_dot
+    M1 = qAd * c["C_Rg"] * spin_sigma * magnus_spin
     M2 = qAd * (c["C_M0"] + c["C_Ma"] * alpha)
     k_iso = c["C_Ma_dot"] + 0.5 * sigma * (c["C_Rp"] + c["C_Mq"])
     k_aniso = 0.5 * sigma * (c["C_Rp"] - c["C_Mq"])
