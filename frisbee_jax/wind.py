@@ -44,11 +44,18 @@ class ConstantWind(eqx.Module):
 
 
 class LogWind(eqx.Module):
-    """A neutral atmospheric boundary layer: the logarithmic wind profile
+    """A neutral atmospheric boundary layer: the logarithmic wind profile, displaced so
+    that it is zero at the ground,
 
-        W(z) = ref_speed · ln(z / roughness) / ln(ref_height / roughness)   for z > roughness,
+        W(z) = ref_speed · ln(1 + z / z0) / ln(1 + ref_height / z0),   z0 = roughness.
 
-    and zero at and below the roughness length (the profile's own zero).
+    For z ≫ z0 this is the standard law ``ln(z / z0)`` (0.8 % apart at 1 m for
+    z0 = 0.03 m); near the ground it falls smoothly to 0 at z = 0 instead of having a
+    kink at z = z0.  The smoothness matters: a kink in the wind that a flight crosses
+    makes the adaptive solver's gradients inexact (design/decisions.md, D16).  Below
+    the ground (reached only by the solver's stages within the landing step, or by
+    flights simulated with ``ground=False``) the same formula continues analytically
+    down to z = −z0/2 and is constant below that.
 
     Attributes:
         ref_speed: wind speed at the reference height [m/s].
@@ -63,11 +70,9 @@ class LogWind(eqx.Module):
     direction: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
 
     def speed_at(self, z: Float[Array, ""]) -> Float[Array, ""]:
-        """Wind speed [m/s] at height ``z`` [m]."""
-        above = z > self.roughness
-        ratio = jnp.where(above, z, self.ref_height) / self.roughness  # safe log argument
-        profile = jnp.log(ratio) / jnp.log(self.ref_height / self.roughness)
-        return jnp.where(above, self.ref_speed * profile, 0.0)
+        """Wind speed [m/s] at height ``z`` [m] (negative below the ground, see above)."""
+        u = jnp.maximum(z / self.roughness, -0.5)
+        return self.ref_speed * jnp.log1p(u) / jnp.log1p(self.ref_height / self.roughness)
 
     def __call__(self, position: Float[Array, "3"], t: Float[Array, ""]) -> Float[Array, "3"]:
         """Air velocity [m/s] in N at ``position`` [m] and time ``t`` [s]."""

@@ -85,12 +85,10 @@ def test_every_outcome_gradient_matches_finite_differences():
         fd = (np.asarray(f(p.at[k].add(h))) - np.asarray(f(p.at[k].add(-h)))) / (2 * h)
         for i, outcome in enumerate(fj.OUTCOME_NAMES):
             # Relative 1e-5, with an absolute floor for derivatives that vanish.
-            # KNOWN GAP: since magnus_rate="omega3" the heading_change gradient
-            # differs from central differences by up to ~1.4e-4 relative (C_M0
-            # 9.0707 vs 9.0694, C_Ma_dot 28.5281 vs 28.5263, C_Rg 358.381 vs
-            # 358.363; stable in the step); under investigation, so heading_change
-            # is held to 1e-3, every other outcome to 1e-5.
-            rel = 1e-3 if outcome == "heading_change" else 1e-5
+            # Relative 1e-5 for all, heading_change included.  (A wind profile
+            # with a kink that the flight crosses, as the earlier LogWind had at
+            # z = z0, broke this for heading_change by 1.4e-4: D16.)
+            rel = 1e-5
             floor = 1e-6 * max(1.0, np.max(np.abs(J[i])) * scale) / scale
             assert abs(J[i, k] - fd[i]) <= rel * abs(fd[i]) + floor, (
                 outcome,

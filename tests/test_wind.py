@@ -64,8 +64,18 @@ def test_constant_wind_is_a_galilean_shift():
 def test_log_profile():
     wind = fj.LogWind(ref_speed=6.0, ref_height=10.0, roughness=0.03, direction=np.pi)
     assert float(wind.speed_at(10.0)) == pytest.approx(6.0, rel=1e-12)
-    assert float(wind.speed_at(1.0)) == pytest.approx(6.0 * np.log(1 / 0.03) / np.log(10 / 0.03))
-    assert float(wind.speed_at(0.02)) == 0.0  # below the roughness length
+    assert float(wind.speed_at(1.0)) == pytest.approx(6.0 * np.log1p(1 / 0.03) / np.log1p(10 / 0.03))
+    # Far above z0 it is the standard law ln(z / z0) to within 1 %.
+    standard = 6.0 * np.log(1 / 0.03) / np.log(10 / 0.03)
+    assert float(wind.speed_at(1.0)) == pytest.approx(standard, rel=1e-2)
+    assert float(wind.speed_at(0.0)) == 0.0  # zero at the ground
+    # Smooth through the ground: value and slope continuous, no kink at z0.
+    slope = jax.vmap(jax.grad(wind.speed_at))(jnp.array([-1e-6, 1e-6, 0.03 - 1e-6, 0.03 + 1e-6]))
+    np.testing.assert_allclose(slope[0], slope[1], rtol=1e-4)
+    np.testing.assert_allclose(slope[2], slope[3], rtol=1e-4)
+    # Constant (and finite) deep below the ground.
+    assert float(wind.speed_at(-5.0)) == float(wind.speed_at(-0.02))
+    assert np.isfinite(float(wind.speed_at(-5.0)))
     W = wind(jnp.array([0.0, 0.0, 1.0]), 0.0)
     np.testing.assert_allclose(W, [-float(wind.speed_at(1.0)), 0.0, 0.0], atol=1e-12)  # headwind
     g = jax.grad(lambda z: wind.speed_at(z))(0.01)

@@ -88,7 +88,7 @@ g {DEFAULT_GRAVITY:g} m/s^2, still air):
   --wind SPEED,DIRECTION_DEG,log:REF_HEIGHT,ROUGHNESS
                         a logarithmic boundary layer: SPEED at REF_HEIGHT [m] (10 is the
                         meteorological standard), roughness length ROUGHNESS [m] (about 0.03
-                        for short grass), zero at and below ROUGHNESS.
+                        for short grass): ln(1 + z/ROUGHNESS), zero at the ground.
   --air-density RHO     air density [kg/m^3]; or
   --altitude M, --temperature C
                         the dry-air density at altitude M [m] (default 0) and temperature
