@@ -64,7 +64,8 @@ def test_constant_wind_is_a_galilean_shift():
 def test_log_profile():
     wind = fj.LogWind(ref_speed=6.0, ref_height=10.0, roughness=0.03, direction=np.pi)
     assert float(wind.speed_at(10.0)) == pytest.approx(6.0, rel=1e-12)
-    assert float(wind.speed_at(1.0)) == pytest.approx(6.0 * np.log1p(1 / 0.03) / np.log1p(10 / 0.03))
+    displaced = 6.0 * np.log1p(1 / 0.03) / np.log1p(10 / 0.03)
+    assert float(wind.speed_at(1.0)) == pytest.approx(displaced)
     # Far above z0 it is the standard law ln(z / z0) to within 1 %.
     standard = 6.0 * np.log(1 / 0.03) / np.log(10 / 0.03)
     assert float(wind.speed_at(1.0)) == pytest.approx(standard, rel=1e-2)
