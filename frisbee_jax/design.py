@@ -17,6 +17,14 @@ best loss below ``tol`` over ``patience`` steps) or after ``steps`` steps.  The
 result is re-simulated with :func:`~frisbee_jax.simulate` and checked against a
 random search with the same number of simulations inside the same bounds.
 
+Compilation: the update step is compiled once per problem *structure* — the
+kind of objective and its options, the free and fixed field names, the solver
+settings and the optimiser.  The model (coefficients, disc, environment), the
+objective's numbers (a target point, a radius), the bounds, the fixed values,
+the learning rate and the step budget are passed in as values, so changing them
+does not recompile.  (A custom ``optimizer`` is part of the key by identity:
+pass the same object to reuse the compilation.)
+
 Default bounds (a strong human thrower): speed 5–30 m/s, launch angle, heading,
 nose and roll within ±0.8 rad, spin −150 to 150 rad/s (either hand), release
 height 0.5–2 m.
@@ -129,11 +137,11 @@ def _check_design(free, fixed, bounds):
             raise ValueError(f"bounds of {f} must be finite with lo < hi, got {lo}:{hi}")
 
 
-def _make_throw(z, free, fixed, bounds, dtype):
-    values = {name: jnp.asarray(v, dtype) for name, v in fixed.items()}
+def _make_throw(z, free, fixed, lo, hi):
+    """The Throw with ``fixed`` values and free field i = lo_i + (hi_i − lo_i) σ(z_i)."""
+    values = {name: jnp.asarray(v, z.dtype) for name, v in fixed.items()}
     for i, name in enumerate(free):
-        lo, hi = bounds[name]
-        values[name] = lo + (hi - lo) * jax.nn.sigmoid(z[i])
+        values[name] = lo[i] + (hi[i] - lo[i]) * jax.nn.sigmoid(z[i])
     return Throw(**values)
 
 
@@ -173,13 +181,15 @@ def design_throw(
         starts: number of random starts optimised together (vmap).
         steps: step budget.
         optimizer: any optax gradient transformation; default Adam (b2 = 0.9) with
-            a cosine decay of ``learning_rate`` (in the unconstrained z) over ``steps``.
+            a cosine decay of ``learning_rate`` (in the unconstrained z) to 5 % of it
+            over ``steps``.
         tol, patience: convergence test (relative improvement of each start's best
             loss below ``tol`` over ``patience`` steps).
         seed: random seed of the starts and of the random search.
         dt, t_end, rtol, atol, max_steps: simulation settings.
-        random_search: also evaluate ``starts × steps taken`` random releases in
-            the same bounds (with :func:`~frisbee_jax.sweep`'s machinery).
+        random_search: also evaluate ``starts × steps taken`` random releases,
+            uniform in the same bounds, vmapped in fixed chunks of 256 (as
+            :func:`~frisbee_jax.sweep` does) with the same solver settings.
         progress: print progress to stderr (or a callable ``progress(step, best)``).
 
     Raises:
@@ -196,19 +206,27 @@ def design_throw(
     _check_design(free, fixed, bounds)
     dtype = jnp.result_type(float)
     settings = (float(t_end), float(dt), float(rtol), float(atol), int(max_steps))
-    if optimizer is None:
-        optimizer = _default_optimizer(float(learning_rate), int(steps))
+    default_optimizer = optimizer is None
+    if default_optimizer:
+        optimizer = _DEFAULT_OPTIMIZER
+        schedule = optax.cosine_decay_schedule(float(learning_rate), max(int(steps), 1), 0.05)
     fixed_names = tuple(sorted(fixed))
-    bounds_key = tuple((f, tuple(map(float, bounds[f]))) for f in free)
-    run_step, evaluate = _builders(objective, free, fixed_names, bounds_key, settings, optimizer)
+    run_step, evaluate = _builders(
+        jax.tree.structure(objective), free, fixed_names, settings, optimizer, default_optimizer
+    )
     fixed_values = jnp.asarray([float(fixed[f]) for f in fixed_names], dtype)
-    model = (coefficients, disc, environment, fixed_values.reshape(len(fixed_names)))
+    lo = np.array([float(bounds[f][0]) for f in free])
+    hi = np.array([float(bounds[f][1]) for f in free])
+    model = (coefficients, disc, environment, fixed_values.reshape(len(fixed_names)), lo, hi,
+             objective)  # fmt: skip
     model = jax.tree.map(lambda x: jnp.asarray(x, dtype), model)
 
     rng = np.random.default_rng(seed)
     u = rng.uniform(0.1, 0.9, size=(starts, len(free)))
     z = jnp.asarray(np.log(u / (1 - u)), dtype)
     opt_state = jax.vmap(optimizer.init)(z)
+    if default_optimizer:  # the learning rate in the state: the dtype of the model, per start
+        opt_state = _with_learning_rate(opt_state, jnp.full((starts,), schedule(0), dtype))
     best_loss = jnp.full((starts,), jnp.inf, dtype)
     best_z = z
     alive = jnp.ones((starts,), bool)
@@ -217,8 +235,9 @@ def design_throw(
     show = _progress(progress, steps)
     n_taken = 0
     for i in range(steps):
+        lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
         z, opt_state, best_loss, best_z, ok, status = run_step(
-            z, opt_state, best_loss, best_z, alive, model
+            z, opt_state, best_loss, best_z, alive, lr, model
         )
         n_taken = i + 1
         ok_np, status_np = np.asarray(ok), np.asarray(status)
@@ -248,7 +267,7 @@ def design_throw(
     valid = np.isfinite(bl) & (bl < _FAILED_LOSS)
     rs = None
     if random_search:
-        rs = _random_search(evaluate, model, free, bounds, starts * n_taken, seed)
+        rs = _random_search(evaluate, model, free, fixed, bounds, starts * n_taken, seed)
     if not valid.any():
         return DesignResult(
             objective=objective.name, value=float("nan"), loss=float("nan"), throw={}, state0={},
@@ -257,7 +276,7 @@ def design_throw(
             random_search_best=rs, steps=n_taken, seconds=time.perf_counter() - start_time,
         )  # fmt: skip
     k = int(np.argmin(np.where(valid, bl, np.inf)))
-    throw = _make_throw(best_z[k], free, fixed, bounds, dtype)
+    throw = _make_throw(best_z[k], free, fixed, model[4], model[5])
     y0 = throw.to_state().to_array()
     t_end_, dt_, rtol_, atol_, max_steps_ = settings
     traj = simulate(
@@ -284,11 +303,11 @@ def design_throw(
     )
 
 
-def _random_search(evaluate, model, free, bounds, n, seed, chunk=256):
+def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk=256):
     """Best of ``n`` uniformly random releases in the bounds (same simulations)."""
     rng = np.random.default_rng(seed + 1)
     u = rng.uniform(1e-6, 1 - 1e-6, size=(n, len(free)))
-    zs = jnp.asarray(np.log(u / (1 - u)))
+    zs = jnp.asarray(np.log(u / (1 - u)), model[4].dtype)
     # A fixed chunk, padded: one compilation whatever the budget.
     size = chunk
     pad = (-n) % size
@@ -303,34 +322,37 @@ def _random_search(evaluate, model, free, bounds, n, seed, chunk=256):
     if not np.isfinite(losses).any():
         return {"value": None, "loss": None, "throw": None, "n": n}
     k = int(np.argmin(losses))
-    throw = {}
-    for i, name in enumerate(free):
-        lo, hi = bounds[name]
-        throw[name] = float(lo + (hi - lo) * u[k, i])
-    return {"value": float(values[k]), "loss": float(losses[k]), "throw": throw, "n": n}
+    throw = Throw(**{name: float(v) for name, v in fixed.items()},
+                  **{name: bounds[name][0] + (bounds[name][1] - bounds[name][0]) * float(u[k, i])
+                     for i, name in enumerate(free)})  # fmt: skip
+    return {"value": float(values[k]), "loss": float(losses[k]), "throw": throw.as_dict(), "n": n}
+
+
+# b2 = 0.9 instead of Adam's 0.999: through the sigmoid reparametrisation the
+# gradients shrink by orders of magnitude as a start nears an optimum close to a
+# bound, and a long second-moment memory then stalls the steps (measured: the
+# drag-free range optimum is reached to 6e-10 with b2 = 0.9, 2e-4 with 0.999).  The
+# learning rate is a hyperparameter set every step from the cosine schedule, so that
+# neither it nor the step budget is part of the compiled step.
+_DEFAULT_OPTIMIZER = optax.inject_hyperparams(optax.adam)(learning_rate=0.1, b2=0.9)
+
+
+def _with_learning_rate(opt_state, lr):
+    return opt_state._replace(hyperparams={**opt_state.hyperparams, "learning_rate": lr})
 
 
 @functools.lru_cache(maxsize=16)
-def _default_optimizer(learning_rate, steps):
-    # b2 = 0.9 instead of Adam's 0.999: through the sigmoid reparametrisation the
-    # gradients shrink by orders of magnitude as a start nears an optimum close to
-    # a bound, and a long second-moment memory then stalls the steps (measured: the
-    # drag-free range optimum is reached to 6e-10 with b2 = 0.9, 2e-4 with 0.999).
-    schedule = optax.cosine_decay_schedule(learning_rate, max(steps, 1), 0.05)
-    return optax.adam(schedule, b2=0.9)
-
-
-@functools.lru_cache(maxsize=16)
-def _builders(objective, free, fixed_names, bounds_key, settings, optimizer):
-    """The jitted, vmapped update step and evaluation of one design problem.  Cached,
-    so designs of the same structure (new model values) do not recompile."""
-    bounds = dict(bounds_key)
+def _builders(objective_structure, free, fixed_names, settings, optimizer, default_optimizer):
+    """The jitted, vmapped update step and evaluation of one design problem.  Cached by
+    structure, so designs with new values (model, objective numbers, bounds, fixed
+    values, learning rate, step budget) do not recompile."""
+    del objective_structure  # the key only: the objective itself comes in with the model
     t_end, dt, rtol, atol, max_steps = settings
 
     def flight(z, model):
-        coefficients, disc, environment, fixed_values = model
+        coefficients, disc, environment, fixed_values, lo, hi, _ = model
         fixed = dict(zip(fixed_names, fixed_values, strict=True))
-        throw = _make_throw(z, free, fixed, bounds, z.dtype)
+        throw = _make_throw(z, free, fixed, lo, hi)
         y0 = throw.to_state().to_array()
         traj = simulate(
             y0, coefficients, disc, environment,
@@ -340,9 +362,13 @@ def _builders(objective, free, fixed_names, bounds_key, settings, optimizer):
 
     def loss_fn(z, model):
         traj, y0 = flight(z, model)
-        return objective.loss(traj, y0), traj.status
+        return model[-1].loss(traj, y0), traj.status
 
-    def step(z, opt_state, best_loss, best_z, alive, model):
+    def step(z, opt_state, best_loss, best_z, alive, lr, model):
+        if default_optimizer:
+            opt_state = opt_state._replace(
+                hyperparams={**opt_state.hyperparams, "learning_rate": lr}
+            )
         (loss, status), grad = jax.value_and_grad(loss_fn, has_aux=True)(z, model)
         ok = alive & (status == LANDED) & jnp.isfinite(loss) & jnp.all(jnp.isfinite(grad))
         grad = jnp.where(ok, grad, 0.0)
@@ -361,11 +387,12 @@ def _builders(objective, free, fixed_names, bounds_key, settings, optimizer):
 
     def evaluate(z, model):
         traj, y0 = flight(z, model)
+        objective = model[-1]
         loss = objective.loss(traj, y0)
         ok = (traj.status == LANDED) & jnp.isfinite(loss)
         return jnp.where(ok, loss, jnp.inf), jnp.where(ok, objective.value(traj, y0), jnp.nan)
 
-    run_step = jax.jit(jax.vmap(step, in_axes=(0, 0, 0, 0, 0, None)))
+    run_step = jax.jit(jax.vmap(step, in_axes=(0, 0, 0, 0, 0, None, None)))
     run_eval = jax.jit(jax.vmap(evaluate, in_axes=(0, None)))
     return run_step, run_eval
 

@@ -1,7 +1,11 @@
 """Objectives for throw design: differentiable scalars of a flight.
 
-An objective is a small static `equinox.Module` (its parameters are plain
-Python floats, so it is hashable and part of the compilation key) with
+An objective is a small `equinox.Module` whose numeric parameters (a target
+point, a radius, weights) are array leaves: :func:`~frisbee_jax.design_throw`
+passes them into its compiled step as values, so designing for a new target
+does not recompile; only the kind of objective and its options (``direction``,
+whether a flight time or a minimum range is given) are part of the structure.
+Each objective has
 
 * ``value(trajectory, y0) -> scalar`` in natural units (metres, radians, seconds),
 * ``sense``: ``"max"`` or ``"min"``,
@@ -35,9 +39,25 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from ._arrays import as_float
 from .outcomes import OUTCOME_NAMES, flight_outcomes
 
 __all__ = ["Objective", "Range", "Target", "Curve", "Hover", "Combined", "Constraint"]
+
+
+def _optional_float(x):
+    return None if x is None else as_float(x)
+
+
+def _number(field: str, x) -> float:
+    """A concrete parameter as a Python float, with a clear error for a bad one."""
+    try:
+        value = float(x)
+    except (TypeError, ValueError):
+        raise ValueError(f"{field} must be a number, got {x!r}") from None
+    if not np.isfinite(value):
+        raise ValueError(f"{field} must be finite, got {value}")
+    return value
 
 
 class Objective(eqx.Module):
@@ -62,10 +82,10 @@ class Objective(eqx.Module):
         return {}
 
     def __add__(self, other):
-        return Combined(((1.0, self), (1.0, other)))
+        return Combined(((1.0, self),)) + other
 
     def __rmul__(self, weight):
-        return Combined(((float(weight), self),))
+        return Combined(((as_float(weight), self),))
 
 
 class Range(Objective):
@@ -84,10 +104,15 @@ class Target(Objective):
         time_weight: weight of the time error [m²/s²].
     """
 
-    x: float = eqx.field(static=True)
-    y: float = eqx.field(static=True)
-    flight_time: float | None = eqx.field(default=None, static=True)
-    time_weight: float = eqx.field(default=10.0, static=True)
+    x: float = eqx.field(converter=as_float)
+    y: float = eqx.field(converter=as_float)
+    flight_time: float | None = eqx.field(default=None, converter=_optional_float)
+    time_weight: float = eqx.field(default=10.0, converter=as_float)
+
+    def __check_init__(self):
+        _number("x", self.x), _number("y", self.y), _number("time_weight", self.time_weight)
+        if self.flight_time is not None and not _number("flight_time", self.flight_time) > 0:
+            raise ValueError(f"flight_time must be positive, got {float(self.flight_time)}")
 
     @property
     def sense(self):
@@ -115,12 +140,15 @@ class Curve(Objective):
     """
 
     direction: str = eqx.field(default="left", static=True)
-    min_range: float | None = eqx.field(default=None, static=True)
-    range_weight: float = eqx.field(default=1.0, static=True)
+    min_range: float | None = eqx.field(default=None, converter=_optional_float)
+    range_weight: float = eqx.field(default=1.0, converter=as_float)
 
     def __check_init__(self):
         if self.direction not in ("left", "right"):
             raise ValueError(f"direction must be 'left' or 'right', got {self.direction!r}")
+        if self.min_range is not None:
+            _number("min_range", self.min_range)
+        _number("range_weight", self.range_weight)
 
     def value(self, trajectory, y0):
         o = flight_outcomes(trajectory, y0)
@@ -150,16 +178,21 @@ class Hover(Objective):
         eps_z: smoothing width of the floor [m].
     """
 
-    x: float = eqx.field(static=True)
-    y: float = eqx.field(static=True)
-    radius: float = eqx.field(static=True)
-    z_min: float = eqx.field(default=0.5, static=True)
-    eps_r: float | None = eqx.field(default=None, static=True)
-    eps_z: float = eqx.field(default=0.05, static=True)
+    x: float = eqx.field(converter=as_float)
+    y: float = eqx.field(converter=as_float)
+    radius: float = eqx.field(converter=as_float)
+    z_min: float = eqx.field(default=0.5, converter=as_float)
+    eps_r: float | None = eqx.field(default=None, converter=_optional_float)
+    eps_z: float = eqx.field(default=0.05, converter=as_float)
 
     def __check_init__(self):
-        if not self.radius > 0:
-            raise ValueError(f"radius must be positive, got {self.radius}")
+        _number("x", self.x), _number("y", self.y), _number("z_min", self.z_min)
+        if not _number("radius", self.radius) > 0:
+            raise ValueError(f"radius must be positive, got {float(self.radius)}")
+        for name in ("eps_r", "eps_z"):
+            eps = getattr(self, name)
+            if eps is not None and not _number(name, eps) > 0:
+                raise ValueError(f"{name} must be positive, got {float(eps)}")
 
     def _weights(self, trajectory):
         eps_r = self.eps_r if self.eps_r is not None else 0.05 * self.radius
@@ -175,8 +208,8 @@ class Hover(Objective):
     def report(self, trajectory, y0):
         rows = trajectory.rows()
         t, pos = rows[:, 0], rows[:, 1:4]
-        g = np.minimum(self.radius - np.hypot(pos[:, 0] - self.x, pos[:, 1] - self.y),
-                       pos[:, 2] - self.z_min)  # fmt: skip
+        x, y, radius, z_min = (float(v) for v in (self.x, self.y, self.radius, self.z_min))
+        g = np.minimum(radius - np.hypot(pos[:, 0] - x, pos[:, 1] - y), pos[:, 2] - z_min)
         inside = 0.0
         for k in range(len(t) - 1):
             a, b = g[k], g[k + 1]
@@ -198,13 +231,18 @@ class Constraint(Objective):
     """
 
     outcome: str = eqx.field(static=True)
-    lower: float | None = eqx.field(default=None, static=True)
-    upper: float | None = eqx.field(default=None, static=True)
-    weight: float = eqx.field(default=10.0, static=True)
+    lower: float | None = eqx.field(default=None, converter=_optional_float)
+    upper: float | None = eqx.field(default=None, converter=_optional_float)
+    weight: float = eqx.field(default=10.0, converter=as_float)
 
     def __check_init__(self):
         if self.outcome not in OUTCOME_NAMES:
             raise ValueError(f"unknown outcome {self.outcome!r}; expected one of {OUTCOME_NAMES}")
+        if self.lower is None and self.upper is None:
+            raise ValueError(f"constraint on {self.outcome} needs a lower or an upper bound")
+        for name in ("lower", "upper", "weight"):
+            if getattr(self, name) is not None:
+                _number(name, getattr(self, name))
 
     @property
     def sense(self):
@@ -221,9 +259,13 @@ class Constraint(Objective):
 
 
 class Combined(Objective):
-    """A weighted sum of losses, ``Σ w_i loss_i`` (minimised)."""
+    """A weighted sum of losses, ``Σ w_i loss_i`` (minimised).
 
-    terms: tuple = eqx.field(static=True)
+    Attributes:
+        terms: ``((weight, objective), ...)``; the weights are array leaves.
+    """
+
+    terms: tuple = eqx.field(converter=lambda terms: tuple((as_float(w), o) for w, o in terms))
 
     @property
     def sense(self):
@@ -231,7 +273,7 @@ class Combined(Objective):
 
     @property
     def name(self):
-        return " + ".join(f"{w:g}*{o.name}" for w, o in self.terms)
+        return " + ".join(f"{float(w):g}*{o.name}" for w, o in self.terms)
 
     def value(self, trajectory, y0):
         return sum(w * o.loss(trajectory, y0) for w, o in self.terms)
@@ -244,7 +286,7 @@ class Combined(Objective):
 
     def __add__(self, other):
         terms = other.terms if isinstance(other, Combined) else ((1.0, other),)
-        return Combined(self.terms + terms)
+        return Combined(self.terms + tuple(terms))
 
     def __rmul__(self, weight):
-        return Combined(tuple((float(weight) * w, o) for w, o in self.terms))
+        return Combined(tuple((as_float(weight) * w, o) for w, o in self.terms))

@@ -58,7 +58,8 @@ def test_target_json_keeps_the_fixed_fields_and_the_bounds(target_run):
     # Free fields (and the random search's best) stay inside the bounds: --bounds for
     # height and roll, the defaults for the others.
     rs = result["random_search_best"]
-    assert set(rs["throw"]) == set(FREE)
+    assert set(rs["throw"]) == set(fj.THROW_FIELDS)  # the whole release, as "throw"
+    assert rs["throw"]["speed"] == 18.0 and rs["throw"]["spin"] == -70.0
     for name in FREE:
         lo, hi = BOUNDS[name]
         assert lo <= throw[name] <= hi, name

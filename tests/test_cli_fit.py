@@ -115,3 +115,44 @@ def test_write_markers_only(tmp_path, capsys):
     path = tmp_path / "m.json"
     assert main(["synth", "--markers", "default", "--write-markers", str(path)]) == 0
     np.testing.assert_array_equal(fj.read_markers_json(path), fj.default_markers())
+
+
+ULTRASTAR_THROWS = (
+    "speed=14,launch_angle=0.1,nose=0.05,roll=-0.1,spin=-60,height=1.0",
+    "speed=10,launch_angle=0.2,nose=0.25,roll=0.2,spin=-30,height=1.2",
+    "speed=18,launch_angle=0.05,nose=0.0,roll=-0.3,spin=-90,height=1.0",
+)
+ULTRASTAR_PERTURB = {"C_lo": 1.2, "C_la": 0.85, "C_M0": 0.8}  # C_M0: the general model's term
+
+
+@pytest.mark.slow
+def test_synth_then_fit_round_trips_on_three_ultrastar_flights(tmp_path, capsys):
+    # Three 0.5 s flights of the default disc with different releases, written by
+    # 'frisbee synth' and fitted together by 'frisbee fit' from a perturbed start.
+    truth = fj.disc_preset("ultrastar").coefficients
+    start = coefficients_to_json(truth)
+    for name, factor in ULTRASTAR_PERTURB.items():
+        start[name] *= factor
+    (tmp_path / "start.json").write_text(json.dumps(start))
+    csvs = []
+    for k, throw in enumerate(ULTRASTAR_THROWS):
+        csvs.append(str(tmp_path / f"flight{k}.csv"))
+        rc = main(["synth", "--markers", "default", "--disc", "ultrastar", "--throw", throw,
+                   "--duration", "0.5", "--noise", "0", "--csv", csvs[-1]])  # fmt: skip
+        assert rc == 0
+    out = tmp_path / "fit.json"
+    rc = main(["fit", "--markers", "default", *csvs, "--disc", str(tmp_path / "start.json"),
+               "--free", ",".join(ULTRASTAR_PERTURB), "--json", str(out)])  # fmt: skip
+    assert rc == 0, capsys.readouterr().err
+    result = json.loads(out.read_text())
+    assert result["status"] == "successful"
+    for name in ULTRASTAR_PERTURB:
+        assert result["coefficients"][name] == pytest.approx(float(getattr(truth, name)), rel=1e-6)
+    assert len(result["initial_states"]) == 3 and len(result["rms_per_flight_m"]) == 3
+    for state, throw in zip(result["initial_states"], ULTRASTAR_THROWS, strict=True):
+        fields = {k: float(v) for k, v in (kv.split("=") for kv in throw.split(","))}
+        y0 = np.asarray(fj.Throw(**fields).to_state().to_array())
+        got = np.array(list(state.values()))
+        got[8] = y0[8] + np.angle(np.exp(1j * (got[8] - y0[8])))  # gamma modulo 2 pi
+        np.testing.assert_allclose(got, y0, rtol=1e-6, atol=1e-7)
+    assert result["rms_m"] < 1e-6

@@ -2,6 +2,7 @@
 
 import math
 
+import jax
 import numpy as np
 import pytest
 
@@ -90,3 +91,32 @@ def test_bad_design_setups():
         fj.Hover(1.0, 2.0, 0.0)
     with pytest.raises(ValueError, match="unknown outcome 'distance'"):
         fj.Constraint("distance", upper=3.0)
+
+
+def test_new_values_reuse_the_compiled_step(caplog):
+    # Same structure (objective kind, free and fixed names, solver settings), new
+    # values: target point, fixed values, bounds, learning rate, step budget.  The
+    # second design must not build or compile its step or evaluation again.
+    from frisbee_jax.design import _builders
+
+    kw = dict(free=("launch_angle", "heading"), starts=2, dt=0.1, t_end=3.0, rtol=1e-6,
+              atol=1e-6, progress=False)  # fmt: skip
+    c = fj.Coefficients.zero()
+    first = fj.design_throw(fj.Target(x=8.0, y=1.0), c, fixed={"speed": 10.0, "spin": -60.0},
+                            steps=3, **kw)  # fmt: skip
+    misses = _builders.cache_info().misses
+    with caplog.at_level("WARNING"), jax.log_compiles():
+        second = fj.design_throw(
+            fj.Target(x=6.0, y=-2.0), c, fixed={"speed": 9.0, "spin": -40.0},
+            bounds={"heading": (-0.5, 0.2)}, learning_rate=0.05, steps=4, **kw,
+        )  # fmt: skip
+    assert _builders.cache_info().misses == misses
+    compiled = [r.getMessage() for r in caplog.records if "Compiling" in r.getMessage()]
+    assert not [m for m in compiled if "step" in m or "evaluate" in m], compiled
+    # And the new values were used.
+    assert second.steps == 4 and first.steps == 3
+    assert second.throw["speed"] == 9.0 and -0.5 < second.throw["heading"] < 0.2
+    assert second.random_search_best["n"] == 8
+    # The random search reports a whole release, fixed fields included.
+    assert second.random_search_best["throw"]["speed"] == 9.0
+    assert set(second.random_search_best["throw"]) == set(fj.THROW_FIELDS)

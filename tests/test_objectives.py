@@ -1,0 +1,131 @@
+"""Objectives: formulas, the hover region's exact time, and every gradient against
+central finite differences (float64)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+
+ULTRASTAR = fj.disc_preset("ultrastar")
+FIELDS = ("speed", "launch_angle", "nose", "roll", "spin", "height")
+P0 = np.array([14.0, 0.1, 0.05, -0.1, -60.0, 1.0])
+TIGHT = dict(t_end=10.0, dt=0.02, ground=True, rtol=1e-12, atol=1e-12)
+
+# One of each, with every optional term switched on and every penalty active at P0
+# (the flight lands at about (16.5, -6.1) m after 2.2 s, highest point ~1.9 m).
+OBJECTIVES = {
+    "range": fj.Range(),
+    "target with flight time": fj.Target(x=15.0, y=-4.0, flight_time=2.0),
+    "curve with min range": fj.Curve("right", min_range=30.0),
+    "hover": fj.Hover(x=8.0, y=-1.0, radius=3.0, z_min=1.0),
+    "constraint": fj.Constraint("max_height", upper=1.5),
+    "combined": fj.Range() + 0.5 * fj.Target(x=15.0, y=-4.0),
+}
+
+
+def _flight(p):
+    throw = fj.Throw(**dict(zip(FIELDS, p, strict=True)))
+    y0 = throw.to_state().to_array()
+    return fj.simulate(y0, ULTRASTAR.coefficients, ULTRASTAR.disc, **TIGHT), y0
+
+
+def _losses(p):
+    traj, y0 = _flight(p)
+    return jnp.stack([o.loss(traj, y0) for o in OBJECTIVES.values()])
+
+
+@pytest.mark.slow
+def test_every_objective_gradient_matches_finite_differences():
+    p = jnp.asarray(P0)
+    J = np.asarray(jax.jacrev(_losses)(p))
+    f = jax.jit(_losses)
+    assert np.all(np.isfinite(J))
+    for k, field in enumerate(FIELDS):
+        h = 1e-6 * max(abs(P0[k]), 0.1)
+        fd = (np.asarray(f(p.at[k].add(h))) - np.asarray(f(p.at[k].add(-h)))) / (2 * h)
+        for i, name in enumerate(OBJECTIVES):
+            floor = 1e-7 * max(1.0, float(np.max(np.abs(J[i]))))
+            assert abs(J[i, k] - fd[i]) <= 1e-5 * abs(fd[i]) + floor, (name, field, J[i, k], fd[i])
+
+
+def test_formulas_from_the_outcomes():
+    traj, y0 = _flight(jnp.asarray(P0))
+    o = fj.flight_outcomes(traj, y0)
+    x, y, t = float(o.x_land), float(o.y_land), float(o.t_land)
+    values = {name: float(obj.value(traj, y0)) for name, obj in OBJECTIVES.items()}
+    assert values["range"] == pytest.approx(float(o.range), rel=1e-14)
+    target = (x - 15.0) ** 2 + (y + 4.0) ** 2 + 10.0 * (t - 2.0) ** 2
+    assert values["target with flight time"] == pytest.approx(target, rel=1e-12)
+    curve = -float(o.heading_change) - (30.0 - float(o.range)) ** 2
+    assert values["curve with min range"] == pytest.approx(curve, rel=1e-12)
+    assert values["constraint"] == pytest.approx(10.0 * (float(o.max_height) - 1.5) ** 2)
+    combined = -float(o.range) + 0.5 * ((x - 15.0) ** 2 + (y + 4.0) ** 2)
+    assert values["combined"] == pytest.approx(combined, rel=1e-12)
+    # Signs: maximised objectives minimise -value, minimised ones the value itself.
+    for name, obj in OBJECTIVES.items():
+        sign = -1.0 if obj.sense == "max" else 1.0
+        assert float(obj.loss(traj, y0)) == pytest.approx(sign * values[name], rel=1e-14)
+    assert OBJECTIVES["combined"].name == "1*range + 0.5*target"
+
+
+def _straight_line(speed, dt, y=1.0, z=1.5):
+    """A disc moving along +x at constant y and height, sampled every dt [s] for 2 s."""
+    t = np.arange(0.0, 2.0 + dt / 2, dt)
+    ys = np.zeros((t.size, 12))
+    ys[:, 0], ys[:, 1], ys[:, 2], ys[:, 3] = speed * t, y, z, speed
+    return fj.Trajectory(
+        ts=jnp.asarray(t), ys=jnp.asarray(ys), t_final=jnp.asarray(t[-1]),
+        y_final=jnp.asarray(ys[-1]), landed=jnp.asarray(True), status=jnp.asarray(1),
+        n_steps=jnp.asarray(1),
+    )  # fmt: skip
+
+
+def test_hover_exact_and_smooth_time_inside():
+    # Along y = 1 through a circle of radius 2 about (10, 0): the chord is 2 sqrt(3) m.
+    speed, chord = 10.0, 2 * np.sqrt(3.0)
+    traj = _straight_line(speed, dt=0.001)
+    y0 = traj.ys[0]
+    hover = fj.Hover(x=10.0, y=0.0, radius=2.0, z_min=1.0)
+    exact = hover.report(traj, y0)["time_inside_exact"]
+    assert exact == pytest.approx(chord / speed, abs=1e-6)
+    # The smooth objective tends to the exact time as the edges sharpen.
+    sharp = fj.Hover(x=10.0, y=0.0, radius=2.0, z_min=1.0, eps_r=1e-3, eps_z=1e-3)
+    assert float(sharp.value(traj, y0)) == pytest.approx(chord / speed, rel=1e-3)
+    assert abs(float(hover.value(traj, y0)) - chord / speed) < 0.1 * chord / speed
+    # Below z_min nothing counts.
+    low = fj.Hover(x=10.0, y=0.0, radius=2.0, z_min=2.0, eps_z=1e-3)
+    assert low.report(traj, y0)["time_inside_exact"] == 0.0
+    assert float(low.value(traj, y0)) < 1e-6
+
+
+def test_parameters_are_values_not_structure():
+    # New targets reuse a compiled design step; only options change the structure.
+    a, b = fj.Target(x=1.0, y=2.0), fj.Target(x=30.0, y=-5.0)
+    assert jax.tree.structure(a) == jax.tree.structure(b)
+    assert jax.tree.structure(a) != jax.tree.structure(fj.Target(1.0, 2.0, flight_time=2.0))
+    assert jax.tree.structure(fj.Curve("left")) != jax.tree.structure(fj.Curve("right"))
+    h = fj.Hover(x=1.0, y=2.0, radius=3.0)
+    assert jax.tree.structure(h) == jax.tree.structure(fj.Hover(x=5.0, y=0.0, radius=1.0))
+    # The numbers are float leaves (differentiable), a Python int included.
+    assert all(jnp.issubdtype(leaf.dtype, jnp.floating) for leaf in jax.tree.leaves(h))
+    assert float(fj.Target(x=3, y=4).x) == 3.0
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda: fj.Curve("up"), "direction must be 'left' or 'right'"),
+        (lambda: fj.Hover(1.0, 2.0, 0.0), "radius must be positive"),
+        (lambda: fj.Hover(1.0, 2.0, 1.0, eps_z=0.0), "eps_z must be positive"),
+        (lambda: fj.Hover(float("nan"), 2.0, 1.0), "x must be finite"),
+        (lambda: fj.Target(1.0, 2.0, flight_time=-1.0), "flight_time must be positive"),
+        (lambda: fj.Target(1.0, float("inf")), "y must be finite"),
+        (lambda: fj.Constraint("distance", upper=3.0), "unknown outcome 'distance'"),
+        (lambda: fj.Constraint("range"), "needs a lower or an upper bound"),
+    ],
+)
+def test_bad_objectives(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
