@@ -156,3 +156,25 @@ def test_synth_then_fit_round_trips_on_three_ultrastar_flights(tmp_path, capsys)
         got[8] = y0[8] + np.angle(np.exp(1j * (got[8] - y0[8])))  # gamma modulo 2 pi
         np.testing.assert_allclose(got, y0, rtol=1e-6, atol=1e-7)
     assert result["rms_m"] < 1e-6
+
+
+def test_synth_then_fit_round_trips_on_fssh3(tmp_path, capsys):
+    # The paper's other flight, 0.5 s as for bffl8: the same problem shape, so the
+    # fit reuses the compiled solver of the module fixture.
+    truth = fj.paper_flight("fssh3").reconstructed
+    start = coefficients_to_json(truth)
+    for name, factor in PERTURB.items():
+        start[name] *= factor
+    (tmp_path / "start.json").write_text(json.dumps(start))
+    csv, out = tmp_path / "fssh3.csv", tmp_path / "fit.json"
+    synth = ["synth", "--markers", "default", "--flight", "fssh3", "--coefficients",
+             "reconstructed", "--duration", "0.5", "--noise", "0", "--csv", str(csv)]  # fmt: skip
+    assert main(synth) == 0
+    start_file = str(tmp_path / "start.json")
+    rc = main(["fit", "--markers", "default", str(csv), "--coefficients", start_file,
+               "--free", ",".join(FREE), "--json", str(out)])  # fmt: skip
+    assert rc == 0, capsys.readouterr().err
+    result = json.loads(out.read_text())
+    assert result["status"] == "successful" and result["rms_m"] < 1e-6
+    for name in FREE:
+        assert result["coefficients"][name] == pytest.approx(float(getattr(truth, name)), rel=1e-6)
