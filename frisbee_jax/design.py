@@ -11,7 +11,8 @@ never by clipping a gradient to zero.  Fixed fields keep their values exactly.
 :func:`design_throw` runs several random starts at once (``jax.vmap`` of one
 jitted optax update step), each start minimising ``objective.loss``.  A start
 whose flight fails (did not land, hit a solver limit, or produced a non-finite
-loss or gradient) is frozen and marked; it can never be the reported optimum.
+loss or gradient) is frozen at its last valid point and marked: the point that
+failed is never reported; the best landed point it reached before may be.
 It stops when every live start has stopped improving (relative change of its
 best loss below ``tol`` over ``patience`` steps) or after ``steps`` steps.  The
 result is re-simulated with :func:`~frisbee_jax.simulate` and checked against a
@@ -64,8 +65,6 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 DESIGN_FIELDS: tuple[str, ...] = tuple(DEFAULT_BOUNDS)
 """The Throw fields that are free by default."""
 
-_FAILED_LOSS = 1e30
-
 
 @dataclasses.dataclass(frozen=True)
 class DesignResult:
@@ -81,8 +80,10 @@ class DesignResult:
         outcome: ``{outcome: value}`` of the re-simulated flight, plus the
             objective's report (e.g. ``time_inside_exact`` for hover).
         status: ``"landed"`` when a valid optimum was found, else the reason.
-        history: best loss over all live starts after each step.
-        start_losses: final best loss of each start (inf for a failed start).
+        history: best loss over all starts (frozen ones keep their best) after
+            each step.
+        start_losses: final best loss of each start (inf for a start that never
+            produced a valid flight).
         start_status: per start, ``"ok"`` or why it was frozen.
         random_search_best: ``{"value", "loss", "throw", "n"}`` of the random search.
         steps: steps taken; seconds: wall time [s].
@@ -193,7 +194,8 @@ def design_throw(
         progress: print progress to stderr (or a callable ``progress(step, best)``).
 
     Raises:
-        ValueError: for unknown fields, a field both free and fixed, bad bounds.
+        ValueError: for unknown fields, a field both free and fixed, bad bounds,
+            ``starts`` or ``steps`` below 1.
     """
     start_time = time.perf_counter()
     disc = Disc() if disc is None else disc
@@ -204,6 +206,9 @@ def design_throw(
         free = tuple(f for f in DESIGN_FIELDS if f not in fixed)
     free = tuple(free)
     _check_design(free, fixed, bounds)
+    for name, n in (("starts", starts), ("steps", steps)):
+        if not (isinstance(n, int | np.integer) and n >= 1):
+            raise ValueError(f"{name} must be a positive integer, got {n!r}")
     dtype = jnp.result_type(float)
     settings = (float(t_end), float(dt), float(rtol), float(atol), int(max_steps))
     default_optimizer = optimizer is None
@@ -264,7 +269,7 @@ def design_throw(
 
     bl = np.asarray(best_loss)
     start_status = [s if s is not None else "ok" for s in frozen_status]
-    valid = np.isfinite(bl) & (bl < _FAILED_LOSS)
+    valid = np.isfinite(bl)
     rs = None
     if random_search:
         rs = _random_search(evaluate, model, free, fixed, bounds, starts * n_taken, seed)

@@ -40,7 +40,7 @@ from ._io import atomic_open
 from .aerodynamics import Coefficients
 from .frames import R_NC
 from .parameters import Disc, Environment
-from .simulation import simulate
+from .simulation import LANDED, REACHED_T_END, simulate, status_name
 from .state import State
 
 __all__ = [
@@ -187,6 +187,12 @@ def synthesize(
 
     Returns:
         A :class:`MarkerData` ordered by time, then marker.
+
+    Raises:
+        ValueError: for a bad rate, duration, noise or marker layout, and when the
+            solver stops before the end of the record for any reason other than
+            the landing (the Euler singularity, the step budget, a bad release):
+            the message names the reason and the time.
     """
     m = _as_markers(markers)
     if not (rate > 0 and math.isfinite(rate)):
@@ -201,6 +207,12 @@ def synthesize(
         state0, coefficients, disc, environment, t_end=float(times[-1]), ts=times,
         ground=ground, rtol=rtol, atol=atol, max_steps=max_steps,
     )  # fmt: skip
+    status = int(traj.status)
+    if status not in (LANDED, REACHED_T_END):
+        raise ValueError(
+            f"the flight could not be simulated to the end of the record: "
+            f"{status_name(status)} at t = {float(traj.t_final):.4g} s"
+        )
     ys = np.asarray(traj.ys)
     keep = np.all(np.isfinite(ys), axis=1)
     positions = np.asarray(marker_positions(ys[keep], m))  # (k, n_markers, 3)
@@ -231,8 +243,9 @@ def read_flight_csv(path: str | os.PathLike, n_markers: int) -> MarkerData:
     Raises:
         ValueError: one message naming the problem: missing or unknown columns
             (named), a cell that is not a number, marker indices that are not
-            integers in range (named), a marker whose time does not increase (the
-            line is named), or no rows left.
+            integers in range (named), a row of the wrong length, a value that is
+            not finite (±inf), a marker whose time does not increase (the line is
+            named), or no rows left.
         OSError: when the file cannot be read.
     """
     where = f"flight file {_where(path)}"

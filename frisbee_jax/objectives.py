@@ -136,7 +136,7 @@ class Curve(Objective):
     Attributes:
         direction: ``"left"`` (counter-clockwise from above) or ``"right"``.
         min_range: minimum range [m], enforced by a quadratic penalty, or None.
-        range_weight: penalty weight [rad²/m²].
+        range_weight: penalty weight [rad/m²].
     """
 
     direction: str = eqx.field(default="left", static=True)
@@ -163,8 +163,11 @@ def _region_weights(trajectory, x, y, radius, z_min, eps_r, eps_z):
     valid = jnp.isfinite(trajectory.ts) & (trajectory.ts <= trajectory.t_final)
     ys = jnp.where(valid[:, None], trajectory.ys, trajectory.y_final)
     r = jnp.hypot(ys[:, 0] - x, ys[:, 1] - y)
+    # Rows past the end hold the final (landing) state at t_final, so the interval from
+    # the last grid time to the landing is counted with the landing's weight, and the
+    # value is continuous as the landing time crosses a grid time.
     inside = jax.nn.sigmoid((radius - r) / eps_r) * jax.nn.sigmoid((ys[:, 2] - z_min) / eps_z)
-    return jnp.where(valid, inside, 0.0), valid
+    return inside, valid
 
 
 class Hover(Objective):
@@ -240,6 +243,11 @@ class Constraint(Objective):
             raise ValueError(f"unknown outcome {self.outcome!r}; expected one of {OUTCOME_NAMES}")
         if self.lower is None and self.upper is None:
             raise ValueError(f"constraint on {self.outcome} needs a lower or an upper bound")
+        if self.lower is not None and self.upper is not None and self.lower > self.upper:
+            raise ValueError(
+                f"constraint on {self.outcome}: lower {float(self.lower)} exceeds upper "
+                f"{float(self.upper)}"
+            )
         for name in ("lower", "upper", "weight"):
             if getattr(self, name) is not None:
                 _number(name, getattr(self, name))

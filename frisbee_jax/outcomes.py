@@ -6,7 +6,8 @@ time (diffrax differentiates through the event's root find).
 
 Definitions (positions in N, z up; the release is at t = 0):
 
-* ``t_land`` — time of landing [s] (``t_final``: ``t_end`` if it did not land);
+* ``t_land`` — time of landing [s] (``t_final``: the time the solve ended, ``t_end``
+  if it did not land, or the time of a solver stop);
 * ``x_land``, ``y_land`` — landing point [m];
 * ``range`` — horizontal distance from the release point to the landing point [m];
 * ``max_height`` — highest z of the centre of mass [m], from a cubic Hermite
@@ -131,7 +132,15 @@ def flight_outcomes(trajectory: Trajectory, state0: State | Float[Array, "12"]) 
     Returns:
         :class:`Outcomes`; differentiable with respect to everything the
         trajectory depends on.
+
+    Raises:
+        ValueError: for a trajectory without an output grid (``dt=None``).
     """
+    if trajectory.ts.shape[0] == 0:
+        raise ValueError(
+            "flight_outcomes needs a trajectory with an output grid: simulate with dt "
+            "(e.g. dt=0.02), not dt=None"
+        )
     y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
     t_final, y_final = trajectory.t_final, trajectory.y_final
     # The grid up to the end of the flight, then the final (landing) row; rows past

@@ -85,6 +85,10 @@ def test_bad_design_setups():
         fj.design_throw(fj.Range(), c, free=("speed",), bounds={"speed": (5.0, 5.0)})
     with pytest.raises(ValueError, match="free field x needs bounds"):
         fj.design_throw(fj.Range(), c, free=("x",))
+    with pytest.raises(ValueError, match="steps must be a positive integer, got 0"):
+        fj.design_throw(fj.Range(), c, free=("speed",), steps=0)
+    with pytest.raises(ValueError, match="starts must be a positive integer, got 2.5"):
+        fj.design_throw(fj.Range(), c, free=("speed",), starts=2.5)
     with pytest.raises(ValueError, match="direction must be 'left' or 'right'"):
         fj.Curve("up")
     with pytest.raises(ValueError, match="radius must be positive"):

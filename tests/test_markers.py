@@ -195,3 +195,11 @@ def test_marker_data_checks():
         MarkerData([0.0, 1.0], [0], [[1.0, 2.0, 3.0]])
     with pytest.raises(ValueError, match="markers must have shape"):
         write_markers_json("unused.json", [1.0, 2.0, 3.0])
+
+
+def test_synthesize_refuses_a_record_cut_short_by_the_solver():
+    # A step budget far too small: the solve stops early, which must not be passed
+    # off as a shorter record.
+    f = fj.paper_flight("bffl8")
+    with pytest.raises(ValueError, match="could not be simulated to the end of the record: max"):
+        synthesize(f.state0, f.reconstructed, duration=DURATION, noise=0.0, max_steps=4)

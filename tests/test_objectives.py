@@ -124,6 +124,7 @@ def test_parameters_are_values_not_structure():
         (lambda: fj.Target(1.0, float("inf")), "y must be finite"),
         (lambda: fj.Constraint("distance", upper=3.0), "unknown outcome 'distance'"),
         (lambda: fj.Constraint("range"), "needs a lower or an upper bound"),
+        (lambda: fj.Constraint("range", lower=5.0, upper=3.0), "lower 5.0 exceeds upper 3.0"),
     ],
 )
 def test_bad_objectives(make, message):

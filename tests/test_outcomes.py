@@ -109,3 +109,9 @@ def test_every_outcome_gradient_matches_finite_differences():
 def test_no_nan_gradients_at_edges(name, y0):
     g = jax.grad(lambda y: fj.outcomes(y, ULTRASTAR.coefficients, dt=0.05).range)(y0)
     assert np.all(np.isfinite(np.asarray(g))), name
+
+
+def test_outcomes_need_an_output_grid():
+    traj = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, dt=None, t_end=0.1, ground=False)
+    with pytest.raises(ValueError, match="needs a trajectory with an output grid"):
+        fj.flight_outcomes(traj, THROW.to_state())
