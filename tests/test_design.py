@@ -19,7 +19,7 @@ def _design(speed, **kw):
         fj.Range(), fj.Coefficients.zero(), free=("launch_angle",),
         fixed={"speed": speed, "height": 1.0, "heading": 0.0, "nose": 0.0, "roll": 0.0,
                "spin": -60.0},
-        progress=False, **SETTINGS, **kw,
+        progress=False, **{**SETTINGS, **kw},
     )  # fmt: skip
 
 
@@ -98,29 +98,31 @@ def test_bad_design_setups():
 
 
 def test_new_values_reuse_the_compiled_step(caplog):
-    # Same structure (objective kind, free and fixed names, solver settings), new
-    # values: target point, fixed values, bounds, learning rate, step budget.  The
-    # second design must not build or compile its step or evaluation again.
+    # The structure of _design (objective kind, free and fixed names, solver settings)
+    # with new values: fixed speed and spin, bounds, learning rate, step budget.  It
+    # must neither build nor compile its step or evaluation again.  (That an
+    # objective's numbers, e.g. a new target point, are values and not structure is
+    # checked in test_objectives.py.)
     from frisbee_jax.design import _builders
 
-    kw = dict(free=("launch_angle", "heading"), starts=2, dt=0.1, t_end=3.0, rtol=1e-6,
-              atol=1e-6, progress=False)  # fmt: skip
-    c = fj.Coefficients.zero()
-    first = fj.design_throw(fj.Target(x=8.0, y=1.0), c, fixed={"speed": 10.0, "spin": -60.0},
-                            steps=3, **kw)  # fmt: skip
+    first = _design(10.0, steps=2)
     misses = _builders.cache_info().misses
     with caplog.at_level("WARNING"), jax.log_compiles():
         second = fj.design_throw(
-            fj.Target(x=6.0, y=-2.0), c, fixed={"speed": 9.0, "spin": -40.0},
-            bounds={"heading": (-0.5, 0.2)}, learning_rate=0.05, steps=4, **kw,
+            fj.Range(), fj.Coefficients.zero(), free=("launch_angle",),
+            fixed={"speed": 9.0, "height": 1.5, "heading": 0.0, "nose": 0.1, "roll": 0.0,
+                   "spin": -40.0},
+            bounds={"launch_angle": (0.1, 0.5)}, learning_rate=0.05, progress=False,
+            **{**SETTINGS, "steps": 3},
         )  # fmt: skip
     assert _builders.cache_info().misses == misses
     compiled = [r.getMessage() for r in caplog.records if "Compiling" in r.getMessage()]
     assert not [m for m in compiled if "step" in m or "evaluate" in m], compiled
     # And the new values were used.
-    assert second.steps == 4 and first.steps == 3
-    assert second.throw["speed"] == 9.0 and -0.5 < second.throw["heading"] < 0.2
-    assert second.random_search_best["n"] == 8
+    assert first.steps == 2 and second.steps == 3
+    assert second.throw["speed"] == 9.0 and second.throw["height"] == 1.5
+    assert 0.1 < second.throw["launch_angle"] < 0.5
+    assert second.random_search_best["n"] == 4 * 3
     # The random search reports a whole release, fixed fields included.
-    assert second.random_search_best["throw"]["speed"] == 9.0
+    assert second.random_search_best["throw"]["spin"] == -40.0
     assert set(second.random_search_best["throw"]) == set(fj.THROW_FIELDS)

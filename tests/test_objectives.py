@@ -1,5 +1,6 @@
-"""Objectives: formulas, the hover region's exact time, and every gradient against
-central finite differences (float64)."""
+"""Objectives: formulas, the hover region's exact time, parameters as values, bad
+parameters.  Their gradients through the solve against central finite differences
+are checked in test_outcomes.py, on the same solve as the outcomes'."""
 
 import jax
 import jax.numpy as jnp
@@ -15,6 +16,7 @@ TIGHT = dict(t_end=10.0, dt=0.02, ground=True, rtol=1e-12, atol=1e-12)
 
 # One of each, with every optional term switched on and every penalty active at P0
 # (the flight lands at about (16.5, -6.1) m after 2.2 s, highest point ~1.9 m).
+# test_outcomes.py differentiates these through the solve.
 OBJECTIVES = {
     "range": fj.Range(),
     "target with flight time": fj.Target(x=15.0, y=-4.0, flight_time=2.0),
@@ -29,25 +31,6 @@ def _flight(p):
     throw = fj.Throw(**dict(zip(FIELDS, p, strict=True)))
     y0 = throw.to_state().to_array()
     return fj.simulate(y0, ULTRASTAR.coefficients, ULTRASTAR.disc, **TIGHT), y0
-
-
-def _losses(p):
-    traj, y0 = _flight(p)
-    return jnp.stack([o.loss(traj, y0) for o in OBJECTIVES.values()])
-
-
-@pytest.mark.slow
-def test_every_objective_gradient_matches_finite_differences():
-    p = jnp.asarray(P0)
-    J = np.asarray(jax.jacrev(_losses)(p))
-    f = jax.jit(_losses)
-    assert np.all(np.isfinite(J))
-    for k, field in enumerate(FIELDS):
-        h = 1e-6 * max(abs(P0[k]), 0.1)
-        fd = (np.asarray(f(p.at[k].add(h))) - np.asarray(f(p.at[k].add(-h)))) / (2 * h)
-        for i, name in enumerate(OBJECTIVES):
-            floor = 1e-7 * max(1.0, float(np.max(np.abs(J[i]))))
-            assert abs(J[i, k] - fd[i]) <= 1e-5 * abs(fd[i]) + floor, (name, field, J[i, k], fd[i])
 
 
 def test_formulas_from_the_outcomes():

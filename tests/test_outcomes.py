@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import frisbee_jax as fj
+from tests.test_objectives import OBJECTIVES
 
 ULTRASTAR = fj.disc_preset("ultrastar")
 THROW = fj.Throw(speed=14.0, launch_angle=0.1, nose=0.05, roll=-0.1, spin=-60.0, height=1.0)
@@ -62,18 +63,32 @@ def _parameters():
     return jnp.concatenate([s, c, jnp.array([2.0, 2.5])])  # wind speed [m/s], direction [rad]
 
 
+# The objectives of throw design are checked here too, on the same solve: one
+# reverse-mode trace for both (tracing the solve's adjoint is what costs).
+OUTPUTS = list(fj.OUTCOME_NAMES) + [f"objective {name}" for name in OBJECTIVES]
+
+
 def _all_outcomes(p):
+    """Every outcome and every objective's loss: fj.outcomes is simulate (ground on)
+    then flight_outcomes, spelled out so the objectives can share the trajectory."""
     c = fj.Coefficients(*p[12:23], **ULTRASTAR.coefficients.options())
     env = fj.Environment(wind=fj.LogWind(ref_speed=p[23], direction=p[24]))
-    o = fj.outcomes(p[:12], c, ULTRASTAR.disc, env, **TIGHT)
-    return jnp.stack([getattr(o, n) for n in fj.OUTCOME_NAMES])
+    traj = fj.simulate(p[:12], c, ULTRASTAR.disc, env, ground=True, **TIGHT)
+    o = fj.flight_outcomes(traj, p[:12])
+    values = [getattr(o, n) for n in fj.OUTCOME_NAMES]
+    values += [objective.loss(traj, p[:12]) for objective in OBJECTIVES.values()]
+    return jnp.stack(values)
 
 
 @pytest.mark.slow
-def test_every_outcome_gradient_matches_finite_differences():
+def test_every_outcome_and_objective_gradient_matches_finite_differences():
     p = _parameters()
     J = np.asarray(jax.jacrev(_all_outcomes)(p))
     f = jax.jit(_all_outcomes)
+    assert np.all(np.isfinite(J))
+    # The objectives' penalties and region are active here (nonzero derivatives).
+    values = np.asarray(f(p))
+    assert np.all(np.abs(values[len(fj.OUTCOME_NAMES) :]) > 1e-3), values
     names = list(fj.STATE_NAMES) + list(fj.ALL_COEFFICIENT_NAMES) + ["wind_speed", "wind_dir"]
     for k, name in enumerate(names):
         # Step: relative 1e-5 (absolute for parameters near zero, scaled to their
@@ -83,15 +98,14 @@ def test_every_outcome_gradient_matches_finite_differences():
         scale = max(abs(float(p[k])), typical)
         h = 1e-5 * scale
         fd = (np.asarray(f(p.at[k].add(h))) - np.asarray(f(p.at[k].add(-h)))) / (2 * h)
-        for i, outcome in enumerate(fj.OUTCOME_NAMES):
-            # Relative 1e-5, with an absolute floor for derivatives that vanish.
+        for i, output in enumerate(OUTPUTS):
             # Relative 1e-5 for all, heading_change included.  (A wind profile
             # with a kink that the flight crosses, as the earlier LogWind had at
-            # z = z0, broke this for heading_change by 1.4e-4: D16.)
-            rel = 1e-5
+            # z = z0, broke this for heading_change by 1.4e-4: D16.)  An absolute
+            # floor for derivatives that vanish.
             floor = 1e-6 * max(1.0, np.max(np.abs(J[i])) * scale) / scale
-            assert abs(J[i, k] - fd[i]) <= rel * abs(fd[i]) + floor, (
-                outcome,
+            assert abs(J[i, k] - fd[i]) <= 1e-5 * abs(fd[i]) + floor, (
+                output,
                 name,
                 J[i, k],
                 fd[i],
