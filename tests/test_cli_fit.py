@@ -23,15 +23,22 @@ FREE = ("C_lo", "C_la")
 PERTURB = {"C_lo": 1.2, "C_la": 0.85}  # start = truth * factor
 
 
+def _perturbed_start(truth, factors, path):
+    """Writes ``truth`` with some coefficients scaled by ``factors`` as a coefficients
+    file at ``path``; returns the path as a string."""
+    start = coefficients_to_json(truth)
+    for name, factor in factors.items():
+        start[name] *= factor
+    path.write_text(json.dumps(start))
+    return str(path)
+
+
 @pytest.fixture(scope="module")
 def round_trip(tmp_path_factory):
     """synth (noise-free) then fit from perturbed coefficients, once for the module."""
     d = tmp_path_factory.mktemp("fit")
     truth = fj.paper_flight("bffl8").reconstructed
-    start = coefficients_to_json(truth)
-    for name, factor in PERTURB.items():
-        start[name] *= factor
-    (d / "start.json").write_text(json.dumps(start))
+    start = _perturbed_start(truth, PERTURB, d / "start.json")
     paths = {k: d / f"{k}" for k in ("flight.csv", "markers.json", "fit.json", "fit.png")}
     assert synth_command in cli._COMMANDS and fit_command in cli._COMMANDS
     synth_rc = main(
@@ -41,7 +48,7 @@ def round_trip(tmp_path_factory):
     )  # fmt: skip
     fit_rc = main(
         ["fit", "--markers", str(paths["markers.json"]), str(paths["flight.csv"]),
-         "--coefficients", str(d / "start.json"), "--free", ",".join(FREE),
+         "--coefficients", start, "--free", ",".join(FREE),
          "--json", str(paths["fit.json"]), "--plot", str(paths["fit.png"])]
     )  # fmt: skip
     return truth, synth_rc, fit_rc, paths
@@ -130,10 +137,7 @@ def test_synth_then_fit_round_trips_on_three_ultrastar_flights(tmp_path, capsys)
     # Three 0.5 s flights of the default disc with different releases, written by
     # 'frisbee synth' and fitted together by 'frisbee fit' from a perturbed start.
     truth = fj.disc_preset("ultrastar").coefficients
-    start = coefficients_to_json(truth)
-    for name, factor in ULTRASTAR_PERTURB.items():
-        start[name] *= factor
-    (tmp_path / "start.json").write_text(json.dumps(start))
+    start = _perturbed_start(truth, ULTRASTAR_PERTURB, tmp_path / "start.json")
     csvs = []
     for k, throw in enumerate(ULTRASTAR_THROWS):
         csvs.append(str(tmp_path / f"flight{k}.csv"))
@@ -141,7 +145,7 @@ def test_synth_then_fit_round_trips_on_three_ultrastar_flights(tmp_path, capsys)
                    "--duration", "0.5", "--noise", "0", "--csv", csvs[-1]])  # fmt: skip
         assert rc == 0
     out = tmp_path / "fit.json"
-    rc = main(["fit", "--markers", "default", *csvs, "--disc", str(tmp_path / "start.json"),
+    rc = main(["fit", "--markers", "default", *csvs, "--disc", start,
                "--free", ",".join(ULTRASTAR_PERTURB), "--json", str(out)])  # fmt: skip
     assert rc == 0, capsys.readouterr().err
     result = json.loads(out.read_text())
@@ -162,16 +166,12 @@ def test_synth_then_fit_round_trips_on_fssh3(tmp_path, capsys):
     # The paper's other flight, 0.5 s as for bffl8: the same problem shape, so the
     # fit reuses the compiled solver of the module fixture.
     truth = fj.paper_flight("fssh3").reconstructed
-    start = coefficients_to_json(truth)
-    for name, factor in PERTURB.items():
-        start[name] *= factor
-    (tmp_path / "start.json").write_text(json.dumps(start))
+    start = _perturbed_start(truth, PERTURB, tmp_path / "start.json")
     csv, out = tmp_path / "fssh3.csv", tmp_path / "fit.json"
     synth = ["synth", "--markers", "default", "--flight", "fssh3", "--coefficients",
              "reconstructed", "--duration", "0.5", "--noise", "0", "--csv", str(csv)]  # fmt: skip
     assert main(synth) == 0
-    start_file = str(tmp_path / "start.json")
-    rc = main(["fit", "--markers", "default", str(csv), "--coefficients", start_file,
+    rc = main(["fit", "--markers", "default", str(csv), "--coefficients", start,
                "--free", ",".join(FREE), "--json", str(out)])  # fmt: skip
     assert rc == 0, capsys.readouterr().err
     result = json.loads(out.read_text())
