@@ -45,8 +45,16 @@ from .outcomes import OUTCOME_NAMES, flight_outcomes
 __all__ = ["Objective", "Range", "Target", "Curve", "Hover", "Combined", "Constraint"]
 
 
+def _float(x):
+    """An objective parameter as a float array; a clear error for a non-number."""
+    try:
+        return as_float(x)
+    except TypeError:
+        raise ValueError(f"objective parameters must be numbers, got {x!r}") from None
+
+
 def _optional_float(x):
-    return None if x is None else as_float(x)
+    return None if x is None else _float(x)
 
 
 def _number(field: str, x) -> float:
@@ -104,10 +112,10 @@ class Target(Objective):
         time_weight: weight of the time error [m²/s²].
     """
 
-    x: float = eqx.field(converter=as_float)
-    y: float = eqx.field(converter=as_float)
+    x: float = eqx.field(converter=_float)
+    y: float = eqx.field(converter=_float)
     flight_time: float | None = eqx.field(default=None, converter=_optional_float)
-    time_weight: float = eqx.field(default=10.0, converter=as_float)
+    time_weight: float = eqx.field(default=10.0, converter=_float)
 
     def __check_init__(self):
         _number("x", self.x), _number("y", self.y), _number("time_weight", self.time_weight)
@@ -141,7 +149,7 @@ class Curve(Objective):
 
     direction: str = eqx.field(default="left", static=True)
     min_range: float | None = eqx.field(default=None, converter=_optional_float)
-    range_weight: float = eqx.field(default=1.0, converter=as_float)
+    range_weight: float = eqx.field(default=1.0, converter=_float)
 
     def __check_init__(self):
         if self.direction not in ("left", "right"):
@@ -181,12 +189,12 @@ class Hover(Objective):
         eps_z: smoothing width of the floor [m].
     """
 
-    x: float = eqx.field(converter=as_float)
-    y: float = eqx.field(converter=as_float)
-    radius: float = eqx.field(converter=as_float)
-    z_min: float = eqx.field(default=0.5, converter=as_float)
+    x: float = eqx.field(converter=_float)
+    y: float = eqx.field(converter=_float)
+    radius: float = eqx.field(converter=_float)
+    z_min: float = eqx.field(default=0.5, converter=_float)
     eps_r: float | None = eqx.field(default=None, converter=_optional_float)
-    eps_z: float = eqx.field(default=0.05, converter=as_float)
+    eps_z: float = eqx.field(default=0.05, converter=_float)
 
     def __check_init__(self):
         _number("x", self.x), _number("y", self.y), _number("z_min", self.z_min)
@@ -236,7 +244,7 @@ class Constraint(Objective):
     outcome: str = eqx.field(static=True)
     lower: float | None = eqx.field(default=None, converter=_optional_float)
     upper: float | None = eqx.field(default=None, converter=_optional_float)
-    weight: float = eqx.field(default=10.0, converter=as_float)
+    weight: float = eqx.field(default=10.0, converter=_float)
 
     def __check_init__(self):
         if self.outcome not in OUTCOME_NAMES:

@@ -105,6 +105,7 @@ def test_parameters_are_values_not_structure():
         (lambda: fj.Hover(float("nan"), 2.0, 1.0), "x must be finite"),
         (lambda: fj.Target(1.0, 2.0, flight_time=-1.0), "flight_time must be positive"),
         (lambda: fj.Target(1.0, float("inf")), "y must be finite"),
+        (lambda: fj.Target("ten", 2.0), "objective parameters must be numbers, got 'ten'"),
         (lambda: fj.Constraint("distance", upper=3.0), "unknown outcome 'distance'"),
         (lambda: fj.Constraint("range"), "needs a lower or an upper bound"),
         (lambda: fj.Constraint("range", lower=5.0, upper=3.0), "lower 5.0 exceeds upper 3.0"),
