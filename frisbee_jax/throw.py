@@ -16,6 +16,9 @@ Angles (see the figure in ``design/throw.md``):
   clockwise seen from above**, the spin of a RHBH (or left-hand forehand) throw;
   positive is a RHFH (or left-hand backhand) throw;
 * ``phi_dot``, ``theta_dot`` — wobble: the Euler rates φ', θ' at release [rad/s];
+  they are rates of the 1-2-3 angles, which are tied to the x and y axes, so the same
+  values at another ``heading`` are a different physical wobble: changing ``heading``
+  rotates the whole flight about the vertical only when both are zero;
 * ``spin_angle`` — γ at release [rad] (where the markers are; no effect on flight).
 
 Construction, with e_v the velocity direction, e_r = (sin H, −cos H, 0) the
