@@ -149,6 +149,35 @@ def json_safe(obj):
     return obj
 
 
+def read_csv_lines(path: str | os.PathLike) -> list[tuple[int, list[str]]]:
+    """The non-blank rows of a CSV file, as ``(line number, cells)``."""
+    with open(path, newline="", encoding="utf-8") as f:
+        return [
+            (i, row) for i, row in enumerate(csv.reader(f), start=1) if any(map(str.strip, row))
+        ]
+
+
+def numeric_rows(lines, header, order, where: str) -> tuple[list[list[float]], list[int]]:
+    """The cells of the columns ``order`` of each data row as floats, and the rows' line
+    numbers; a row of the wrong length or a cell that is not a number is a ValueError
+    naming ``where``, the line and the column."""
+    values, linenos = [], []
+    for lineno, row in lines:
+        if len(row) != len(header):
+            raise ValueError(f"{where} line {lineno}: {len(row)} values, expected {len(header)}")
+        cells = []
+        for j in order:
+            try:
+                cells.append(float(row[j]))
+            except ValueError:
+                raise ValueError(
+                    f"{where} line {lineno}, column {header[j]}: {row[j].strip()!r} is not a number"
+                ) from None
+        values.append(cells)
+        linenos.append(lineno)
+    return values, linenos
+
+
 def read_states_csv(path: str | os.PathLike) -> np.ndarray:
     """Reads release states from a CSV file with a header naming the 12 state columns.
 
@@ -167,10 +196,7 @@ def read_states_csv(path: str | os.PathLike) -> np.ndarray:
         OSError: when the file cannot be read.
     """
     name = str(path)
-    with open(path, newline="", encoding="utf-8") as f:
-        lines = [
-            (i, row) for i, row in enumerate(csv.reader(f), start=1) if any(map(str.strip, row))
-        ]
+    lines = read_csv_lines(path)
     if not lines:
         raise ValueError(f"states file {name!r} is empty; it needs a header naming the columns "
                          + ",".join(STATE_NAMES))  # fmt: skip
@@ -193,22 +219,7 @@ def read_states_csv(path: str | os.PathLike) -> np.ndarray:
             + " (any order)"
         )
     order = [header.index(n) for n in STATE_NAMES]
-    rows = []
-    for lineno, row in lines[1:]:
-        if len(row) != len(header):
-            raise ValueError(
-                f"states file {name!r} line {lineno}: {len(row)} values, expected {len(header)}"
-            )
-        values = []
-        for j in order:
-            try:
-                values.append(float(row[j]))
-            except ValueError:
-                raise ValueError(
-                    f"states file {name!r} line {lineno}, column {header[j]}: "
-                    f"{row[j].strip()!r} is not a number"
-                ) from None
-        rows.append(values)
+    rows, _ = numeric_rows(lines[1:], header, order, f"states file {name!r}")
     if not rows:
         raise ValueError(f"states file {name!r} has a header but no rows")
     return np.asarray(rows, dtype=float)

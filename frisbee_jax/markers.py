@@ -23,7 +23,6 @@ File formats:
   positions of the markers [m], at least one marker.
 """
 
-import csv
 import dataclasses
 import json
 import math
@@ -36,7 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ._io import atomic_open
+from ._io import atomic_open, numeric_rows, read_csv_lines
 from .aerodynamics import Coefficients
 from .frames import R_NC
 from .parameters import Disc, Environment
@@ -249,8 +248,7 @@ def read_flight_csv(path: str | os.PathLike, n_markers: int) -> MarkerData:
         OSError: when the file cannot be read.
     """
     where = f"flight file {_where(path)}"
-    with open(path, newline="", encoding="utf-8") as f:
-        lines = [(i, r) for i, r in enumerate(csv.reader(f), start=1) if any(map(str.strip, r))]
+    lines = read_csv_lines(path)
     if not lines:
         raise ValueError(f"{where} is empty; it needs the header {','.join(FLIGHT_COLUMNS)}")
     header = [h.strip() for h in lines[0][1]]
@@ -270,20 +268,7 @@ def read_flight_csv(path: str | os.PathLike, n_markers: int) -> MarkerData:
             f"{','.join(FLIGHT_COLUMNS)}"
         )
     order = [header.index(c) for c in FLIGHT_COLUMNS]
-    values, linenos = [], []
-    for lineno, row in lines[1:]:
-        if len(row) != len(header):
-            raise ValueError(f"{where} line {lineno}: {len(row)} values, expected {len(header)}")
-        cells = []
-        for j in order:
-            try:
-                cells.append(float(row[j]))
-            except ValueError:
-                raise ValueError(
-                    f"{where} line {lineno}, column {header[j]}: {row[j].strip()!r} is not a number"
-                ) from None
-        values.append(cells)
-        linenos.append(lineno)
+    values, linenos = numeric_rows(lines[1:], header, order, where)
     if not values:
         raise ValueError(f"{where} has a header but no rows")
     data = np.asarray(values, dtype=float)

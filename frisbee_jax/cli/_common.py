@@ -126,6 +126,38 @@ def positive_int(text: str) -> int:
     return value
 
 
+def non_negative_float(text: str) -> float:
+    value = finite_float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def seed_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def add_ground_options(p, ground_help: str) -> None:
+    """--no-ground / --ground (default None: the command decides from --flight)."""
+    ground = p.add_mutually_exclusive_group()
+    ground.add_argument(
+        "--no-ground",
+        dest="ground",
+        action="store_false",
+        default=None,
+        help="fly through z = 0 (default with --flight)",
+    )
+    ground.add_argument(
+        "--ground", dest="ground", action="store_true", default=None, help=ground_help
+    )
+
+
 def state_vector(text: str) -> tuple[float, ...]:
     parts = [p.strip() for p in text.split(",")]
     if len(parts) != len(STATE_NAMES):

@@ -43,6 +43,7 @@ from ._common import (
     add_t_end_option,
     check_plot_path,
     finite_float,
+    non_negative_float,
     positive_float,
     positive_int,
     throw_fields,
@@ -160,13 +161,6 @@ def field_list(text: str) -> tuple[str, ...]:
     if repeated:
         raise argparse.ArgumentTypeError(f"{', '.join(repeated)} given twice")
     return names
-
-
-def non_negative_float(text: str) -> float:
-    value = finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
 
 
 def add(subparsers) -> None:

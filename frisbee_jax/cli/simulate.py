@@ -25,6 +25,7 @@ from ._common import (
     CLIError,
     Formatter,
     add_environment_options,
+    add_ground_options,
     add_model_options,
     add_release_options,
     add_solver_options,
@@ -95,21 +96,7 @@ def add(subparsers) -> None:
         default=None,
         help=f"duration [s] (default: the flight's; {FREE_T_END:g} without --flight)",
     )
-    ground = p.add_mutually_exclusive_group()
-    ground.add_argument(
-        "--no-ground",
-        dest="ground",
-        action="store_false",
-        default=None,
-        help="fly through z = 0 (default with --flight)",
-    )
-    ground.add_argument(
-        "--ground",
-        dest="ground",
-        action="store_true",
-        default=None,
-        help="stop at the exact landing z = 0 (default without --flight)",
-    )
+    add_ground_options(p, "stop at the exact landing z = 0 (default without --flight)")
     add_environment_options(p)
     add_solver_options(p, tol=DEFAULT_TOL, dt=DEFAULT_DT, dt_help="output spacing [s]")
     p.add_argument("--csv", type=Path, metavar="PATH", help="write the trajectory as CSV")

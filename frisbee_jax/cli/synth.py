@@ -1,7 +1,6 @@
 """``frisbee synth``: synthetic marker-tracking data of one throw, to a flight CSV
 that ``frisbee fit`` reads (``t,marker,x,y,z``)."""
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -25,11 +24,13 @@ from ._common import (
     CLIError,
     Formatter,
     add_environment_options,
+    add_ground_options,
     add_model_options,
     add_release_options,
     add_solver_options,
-    finite_float,
+    non_negative_float,
     positive_float,
+    seed_int,
     writing,
 )
 from ._help import ENVIRONMENT_HELP, MODEL_HELP, RECONSTRUCTED_NOTE, RELEASE_FORMS_HELP
@@ -79,23 +80,6 @@ Exit status: 0 success; 1 no sample could be simulated, or an unwritable file;
 """
 
 
-def non_negative_float(text: str) -> float:
-    value = finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
-
-
-def seed_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
-
-
 def markers_from(spec: str) -> tuple[np.ndarray, str]:
     """The markers of ``--markers`` (a file or ``default``) and a label."""
     if spec == "default":
@@ -133,21 +117,7 @@ def add(subparsers) -> None:
         p, f"one of the paper's flights (default without --state/--throw: {DEFAULT_FLIGHT})"
     )
     add_model_options(p)
-    ground = p.add_mutually_exclusive_group()
-    ground.add_argument(
-        "--no-ground",
-        dest="ground",
-        action="store_false",
-        default=None,
-        help="fly through z = 0 (default with --flight)",
-    )
-    ground.add_argument(
-        "--ground",
-        dest="ground",
-        action="store_true",
-        default=None,
-        help="leave out the samples after landing (default without --flight)",
-    )
+    add_ground_options(p, "leave out the samples after landing (default without --flight)")
     add_environment_options(p)
     p.add_argument(
         "--rate",
