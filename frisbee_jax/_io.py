@@ -149,6 +149,20 @@ def json_safe(obj):
     return obj
 
 
+def read_json_file(path: str | os.PathLike, where: str):
+    """The parsed JSON of a file; an unreadable file or malformed JSON is a one-line
+    ValueError naming ``where`` (e.g. ``"marker file 'm.json'"``)."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        reason = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
+        raise ValueError(f"cannot read {where}: {reason}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{where} is not valid JSON: {e}") from None
+
+
 def read_csv_lines(path: str | os.PathLike) -> list[tuple[int, list[str]]]:
     """The non-blank rows of a CSV file, as ``(line number, cells)``."""
     with open(path, newline="", encoding="utf-8") as f:

@@ -28,14 +28,13 @@ import json
 import math
 import os
 import warnings
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
-from ._io import atomic_open, numeric_rows, read_csv_lines
+from ._io import atomic_open, numeric_rows, read_csv_lines, read_json_file
 from .aerodynamics import Coefficients
 from .frames import R_NC
 from .parameters import Disc, Environment
@@ -329,15 +328,7 @@ def read_markers_json(path: str | os.PathLike) -> np.ndarray:
             finite numbers each.
     """
     where = f"marker file {_where(path)}"
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as e:
-        reason = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
-        raise ValueError(f"cannot read {where}: {reason}") from None
-    try:
-        obj = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise ValueError(f"{where} is not valid JSON: {e}") from None
+    obj = read_json_file(path, where)
     if not isinstance(obj, dict) or "markers" not in obj:
         raise ValueError(f'{where} must hold an object with the key "markers"')
     unknown = [k for k in obj if k != "markers"]
