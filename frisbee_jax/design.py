@@ -36,12 +36,14 @@ import functools
 import math
 import sys
 import time
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
 
+from .aerodynamics import Coefficients
 from .objectives import Objective
 from .outcomes import OUTCOME_NAMES, flight_outcomes, outcome_status_label
 from .parameters import Disc, Environment
@@ -64,6 +66,19 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 
 DESIGN_FIELDS: tuple[str, ...] = tuple(DEFAULT_BOUNDS)
 """The Throw fields that are free by default."""
+
+
+class _Model(NamedTuple):
+    """What the compiled step takes as values (a pytree): the model, the fixed values
+    of ``fixed_names``, the bounds of the free fields and the objective."""
+
+    coefficients: Coefficients
+    disc: Disc
+    environment: Environment
+    fixed_values: jax.Array  # [len(fixed_names)]
+    lo: jax.Array  # [len(free)]
+    hi: jax.Array  # [len(free)]
+    objective: Objective
 
 
 @dataclasses.dataclass(frozen=True)
@@ -217,13 +232,13 @@ def design_throw(
         schedule = optax.cosine_decay_schedule(float(learning_rate), max(int(steps), 1), 0.05)
     fixed_names = tuple(sorted(fixed))
     run_step, evaluate = _builders(
-        jax.tree.structure(objective), free, fixed_names, settings, optimizer, default_optimizer
+        jax.tree.structure(objective), free, fixed_names, settings, optimizer
     )
     fixed_values = jnp.asarray([float(fixed[f]) for f in fixed_names], dtype)
     lo = np.array([float(bounds[f][0]) for f in free])
     hi = np.array([float(bounds[f][1]) for f in free])
-    model = (coefficients, disc, environment, fixed_values.reshape(len(fixed_names)), lo, hi,
-             objective)  # fmt: skip
+    model = _Model(coefficients, disc, environment, fixed_values.reshape(len(fixed_names)), lo,
+                   hi, objective)  # fmt: skip
     model = jax.tree.map(lambda x: jnp.asarray(x, dtype), model)
 
     rng = np.random.default_rng(seed)
@@ -281,7 +296,7 @@ def design_throw(
             random_search_best=rs, steps=n_taken, seconds=time.perf_counter() - start_time,
         )  # fmt: skip
     k = int(np.argmin(np.where(valid, bl, np.inf)))
-    throw = _make_throw(best_z[k], free, fixed, model[4], model[5])
+    throw = _make_throw(best_z[k], free, fixed, model.lo, model.hi)
     y0 = throw.to_state().to_array()
     t_end_, dt_, rtol_, atol_, max_steps_ = settings
     traj = simulate(
@@ -312,7 +327,7 @@ def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk=256):
     """Best of ``n`` uniformly random releases in the bounds (same simulations)."""
     rng = np.random.default_rng(seed + 1)
     u = rng.uniform(1e-6, 1 - 1e-6, size=(n, len(free)))
-    zs = jnp.asarray(np.log(u / (1 - u)), model[4].dtype)
+    zs = jnp.asarray(np.log(u / (1 - u)), model.lo.dtype)
     # A fixed chunk, padded: one compilation whatever the budget.
     size = chunk
     pad = (-n) % size
@@ -347,27 +362,27 @@ def _with_learning_rate(opt_state, lr):
 
 
 @functools.lru_cache(maxsize=16)
-def _builders(objective_structure, free, fixed_names, settings, optimizer, default_optimizer):
+def _builders(objective_structure, free, fixed_names, settings, optimizer):
     """The jitted, vmapped update step and evaluation of one design problem.  Cached by
     structure, so designs with new values (model, objective numbers, bounds, fixed
     values, learning rate, step budget) do not recompile."""
     del objective_structure  # the key only: the objective itself comes in with the model
+    default_optimizer = optimizer is _DEFAULT_OPTIMIZER
     t_end, dt, rtol, atol, max_steps = settings
 
     def flight(z, model):
-        coefficients, disc, environment, fixed_values, lo, hi, _ = model
-        fixed = dict(zip(fixed_names, fixed_values, strict=True))
-        throw = _make_throw(z, free, fixed, lo, hi)
+        fixed = dict(zip(fixed_names, model.fixed_values, strict=True))
+        throw = _make_throw(z, free, fixed, model.lo, model.hi)
         y0 = throw.to_state().to_array()
         traj = simulate(
-            y0, coefficients, disc, environment,
+            y0, model.coefficients, model.disc, model.environment,
             t_end=t_end, dt=dt, ground=True, rtol=rtol, atol=atol, max_steps=max_steps,
         )  # fmt: skip
         return traj, y0
 
     def loss_fn(z, model):
         traj, y0 = flight(z, model)
-        return model[-1].loss(traj, y0), traj.status
+        return model.objective.loss(traj, y0), traj.status
 
     def step(z, opt_state, best_loss, best_z, alive, lr, model):
         if default_optimizer:
@@ -392,7 +407,7 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer, defau
 
     def evaluate(z, model):
         traj, y0 = flight(z, model)
-        objective = model[-1]
+        objective = model.objective
         loss = objective.loss(traj, y0)
         ok = (traj.status == LANDED) & jnp.isfinite(loss)
         return jnp.where(ok, loss, jnp.inf), jnp.where(ok, objective.value(traj, y0), jnp.nan)
