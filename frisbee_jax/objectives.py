@@ -57,15 +57,18 @@ def _optional_float(x):
     return None if x is None else _float(x)
 
 
-def _number(field: str, x) -> float:
-    """A concrete parameter as a Python float, with a clear error for a bad one."""
-    try:
+def _check_numbers(objective, finite=(), positive=()):
+    """Each named parameter that is given (not None) must be finite; those in
+    ``positive`` also > 0.  A ValueError names the first bad one."""
+    for name in (*finite, *positive):
+        x = getattr(objective, name)
+        if x is None:
+            continue
         value = float(x)
-    except (TypeError, ValueError):
-        raise ValueError(f"{field} must be a number, got {x!r}") from None
-    if not np.isfinite(value):
-        raise ValueError(f"{field} must be finite, got {value}")
-    return value
+        if not np.isfinite(value):
+            raise ValueError(f"{name} must be finite, got {value}")
+        if name in positive and not value > 0:
+            raise ValueError(f"{name} must be positive, got {value}")
 
 
 class Objective(eqx.Module):
@@ -118,9 +121,7 @@ class Target(Objective):
     time_weight: float = eqx.field(default=10.0, converter=_float)
 
     def __check_init__(self):
-        _number("x", self.x), _number("y", self.y), _number("time_weight", self.time_weight)
-        if self.flight_time is not None and not _number("flight_time", self.flight_time) > 0:
-            raise ValueError(f"flight_time must be positive, got {float(self.flight_time)}")
+        _check_numbers(self, finite=("x", "y", "time_weight"), positive=("flight_time",))
 
     @property
     def sense(self):
@@ -154,9 +155,7 @@ class Curve(Objective):
     def __check_init__(self):
         if self.direction not in ("left", "right"):
             raise ValueError(f"direction must be 'left' or 'right', got {self.direction!r}")
-        if self.min_range is not None:
-            _number("min_range", self.min_range)
-        _number("range_weight", self.range_weight)
+        _check_numbers(self, finite=("min_range", "range_weight"))
 
     def value(self, trajectory, y0):
         o = flight_outcomes(trajectory, y0)
@@ -197,13 +196,7 @@ class Hover(Objective):
     eps_z: float = eqx.field(default=0.05, converter=_float)
 
     def __check_init__(self):
-        _number("x", self.x), _number("y", self.y), _number("z_min", self.z_min)
-        if not _number("radius", self.radius) > 0:
-            raise ValueError(f"radius must be positive, got {float(self.radius)}")
-        for name in ("eps_r", "eps_z"):
-            eps = getattr(self, name)
-            if eps is not None and not _number(name, eps) > 0:
-                raise ValueError(f"{name} must be positive, got {float(eps)}")
+        _check_numbers(self, finite=("x", "y", "z_min"), positive=("radius", "eps_r", "eps_z"))
 
     def _weights(self, trajectory):
         eps_r = self.eps_r if self.eps_r is not None else 0.05 * self.radius
@@ -256,9 +249,7 @@ class Constraint(Objective):
                 f"constraint on {self.outcome}: lower {float(self.lower)} exceeds upper "
                 f"{float(self.upper)}"
             )
-        for name in ("lower", "upper", "weight"):
-            if getattr(self, name) is not None:
-                _number(name, getattr(self, name))
+        _check_numbers(self, finite=("lower", "upper", "weight"))
 
     @property
     def sense(self):
