@@ -257,7 +257,7 @@ def plot_sweep(result, field, columns, varied=None, *, title=None, degrees=False
 
     landed = np.asarray(result.landed)
     f_scale, label = _axis(field, degrees)
-    values = f_scale * np.asarray(result.outcomes[field], dtype=float)
+    values = f_scale * np.asarray(getattr(result.outcomes, field), dtype=float)
     unit = label[len(field) + 2 : -1] if label != field else ""
     axes = {k: a for k, a in (varied or {}).items() if len(a) > 1}
     best = int(np.argmax(np.where(landed, values, -np.inf))) if landed.any() else None

@@ -33,18 +33,19 @@ Each throw carries its own status: ``landed``, ``not_landed`` (still in the air 
 throw that did not land are never mixed in silently: use :attr:`SweepResult.landed`.
 """
 
-import dataclasses
 import functools
 import math
 import time
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
+from jaxtyping import Bool, Int
 
 from .engine import fly_block
-from .outcomes import OUTCOME_NAMES, outcome_status_label
+from .outcomes import OUTCOME_NAMES, Outcomes, outcome_status_label
 from .parameters import Disc, Environment
 from .settings import THROUGHPUT, SolveSettings
 from .simulation import LANDED, resolve_settings
@@ -55,38 +56,44 @@ __all__ = ["sweep", "SweepResult", "SweepChunk"]
 _UNBATCHED_NDIM = {State: 0, Disc: 0, Environment: 0}
 
 
-@dataclasses.dataclass(frozen=True)
-class SweepResult:
-    """Per-throw outcomes of a sweep, as NumPy arrays of length N.
+class SweepResult(eqx.Module):
+    """Per-throw outcomes of a sweep: a pytree of NumPy arrays of length N (the throws
+    ``start … N − 1`` of the batch), the metadata as static fields.
 
     Attributes:
-        outcomes: ``{name: array}`` for every name in ``OUTCOME_NAMES``.
-        status: solver status codes (index into ``STATUS_NAMES``).
-        n_steps: attempted solver steps per throw.
+        outcomes: the :class:`~frisbee_jax.Outcomes` of every throw, each field an
+            array of shape (N,): ``t_land``, ``x_land``, ``y_land``, ``range``,
+            ``max_height``, ``lateral``, ``heading_change``, ``time_aloft`` [s, m, m, m,
+            m, m, rad, s], NaN where the throw did not land; ``status`` the solver
+            status codes (index into ``STATUS_NAMES``).
+        n_steps: attempted solver steps per throw, shape (N,).
+        settings: the solver settings used (static).
         lane_efficiency: useful lane-steps ÷ lane-steps executed (padding counted
-            as useful work).
-        settings: the solver settings used.
-        n_devices: devices the chunks were sharded over.
-        chunk_size: throws per chunk (a multiple of ``n_devices``).
-        n_chunks: number of chunks evaluated.
-        start: index in the batch of the first throw evaluated (``start=``); the
-            arrays hold throws ``start … N − 1``.
-        seconds: wall time of the sweep [s].
+            as useful work) [-] (static).
+        n_devices: devices the chunks were sharded over (static).
+        chunk_size: throws per chunk, a multiple of ``n_devices`` (static).
+        n_chunks: number of chunks evaluated (static).
+        seconds: wall time of the sweep [s] (static).
+        start: index in the batch of the first throw evaluated (``start=``) (static).
     """
 
-    outcomes: dict[str, np.ndarray]
-    status: np.ndarray
-    n_steps: np.ndarray
-    lane_efficiency: float
-    settings: SolveSettings
-    n_devices: int
-    chunk_size: int
-    n_chunks: int
-    seconds: float
-    start: int = 0
+    outcomes: Outcomes
+    n_steps: Int[np.ndarray, " N"]
+    settings: SolveSettings = eqx.field(static=True)
+    lane_efficiency: float = eqx.field(static=True)
+    n_devices: int = eqx.field(static=True)
+    chunk_size: int = eqx.field(static=True)
+    n_chunks: int = eqx.field(static=True)
+    seconds: float = eqx.field(static=True)
+    start: int = eqx.field(default=0, static=True)
 
     @property
-    def landed(self) -> np.ndarray:
+    def status(self) -> Int[np.ndarray, " N"]:
+        """Solver status codes (index into ``STATUS_NAMES``): ``outcomes.status``."""
+        return self.outcomes.status
+
+    @property
+    def landed(self) -> Bool[np.ndarray, " N"]:
         """Boolean mask of the throws that reached the ground."""
         return self.status == LANDED
 
@@ -97,6 +104,23 @@ class SweepResult:
 
     def __len__(self) -> int:
         return len(self.status)
+
+    def as_json(self) -> dict:
+        """A JSON-ready summary: ``{"outcomes": {name: [value, ...]}, "status": [label,
+        ...], "n_steps": [...]}`` and the metadata (NaN outcomes stay NaN: pass it
+        through :func:`~frisbee_jax.io.json_safe` for strict JSON)."""
+        return {
+            "outcomes": {n: [float(v) for v in getattr(self.outcomes, n)] for n in OUTCOME_NAMES},
+            "status": self.labels,
+            "n_steps": [int(k) for k in self.n_steps],
+            "start": self.start,
+            "settings": self.settings.as_dict(),
+            "lane_efficiency": self.lane_efficiency,
+            "n_devices": self.n_devices,
+            "chunk_size": self.chunk_size,
+            "n_chunks": self.n_chunks,
+            "seconds": self.seconds,
+        }
 
 
 def _as_state_vector(release):
@@ -159,27 +183,31 @@ def _progress_reporter(progress, n_throws: int, start: int):
     return (lambda done: bar.set(done, "")), bar.close
 
 
-@dataclasses.dataclass(frozen=True)
-class SweepChunk:
+class SweepChunk(eqx.Module):
     """The outcomes of one finished chunk of a sweep: throws ``start`` to ``stop - 1``
-    of the batch, as NumPy arrays (what :func:`sweep` passes to ``on_chunk``).
+    of the batch, a pytree of NumPy arrays (what :func:`sweep` passes to ``on_chunk``).
 
     Attributes:
-        start: index in the batch of the chunk's first throw.
-        outcomes: ``{name: array}`` for every name in ``OUTCOME_NAMES``; NaN in every
-            outcome of a throw that did not land.
-        status: solver status codes (index into ``STATUS_NAMES``).
+        outcomes: the :class:`~frisbee_jax.Outcomes` of the chunk's throws, each field
+            an array of one entry per throw (units as in :class:`SweepResult`); NaN in
+            every outcome of a throw that did not land; ``status`` the solver status
+            codes (index into ``STATUS_NAMES``).
         n_steps: attempted solver steps per throw.
-        lane_steps: lane-iterations the chunk's engine loops executed.
-        padded_steps: attempted steps of every lane's throws, padding included.
+        start: index in the batch of the chunk's first throw (static).
+        lane_steps: lane-iterations the chunk's engine loops executed (static).
+        padded_steps: attempted steps of every lane's throws, padding included (static).
     """
 
-    start: int
-    outcomes: dict[str, np.ndarray]
-    status: np.ndarray
-    n_steps: np.ndarray
-    lane_steps: int
-    padded_steps: int
+    outcomes: Outcomes
+    n_steps: Int[np.ndarray, " n"]
+    start: int = eqx.field(static=True)
+    lane_steps: int = eqx.field(static=True)
+    padded_steps: int = eqx.field(static=True)
+
+    @property
+    def status(self) -> Int[np.ndarray, " n"]:
+        """Solver status codes (index into ``STATUS_NAMES``): ``outcomes.status``."""
+        return self.outcomes.status
 
     @property
     def stop(self) -> int:
@@ -312,15 +340,12 @@ def sweep(
             parts.append(out)
             stop = min(first + chunk, n)
             if on_chunk is not None:
+                kept = slice(0, stop - first)
                 on_chunk(
                     SweepChunk(
                         start=first,
-                        outcomes={
-                            name: getattr(out.outcomes, name)[: stop - first]
-                            for name in OUTCOME_NAMES
-                        },
-                        status=np.asarray(out.outcomes.status)[: stop - first],
-                        n_steps=out.n_steps[: stop - first],
+                        outcomes=jax.tree.map(lambda x, kept=kept: x[kept], out.outcomes),
+                        n_steps=out.n_steps[kept],
                         lane_steps=int(np.sum(out.lane_steps)),
                         padded_steps=int(np.sum(out.n_steps)),
                     )
@@ -332,9 +357,9 @@ def sweep(
     n_out = n - start
     if not parts:  # start == n: nothing left to fly
         empty = np.zeros(0)
+        nothing = Outcomes(**{name: empty for name in OUTCOME_NAMES}, status=np.zeros(0, np.int32))
         return SweepResult(
-            outcomes={name: empty for name in OUTCOME_NAMES}, status=np.zeros(0, np.int32),
-            n_steps=np.zeros(0, np.int32), lane_efficiency=1.0, settings=settings,
+            outcomes=nothing, n_steps=np.zeros(0, np.int32), lane_efficiency=1.0, settings=settings,
             n_devices=n_dev, chunk_size=chunk, n_chunks=0, start=start,
             seconds=time.perf_counter() - begin,
         )  # fmt: skip
@@ -343,8 +368,7 @@ def sweep(
     lane_steps = sum(int(np.sum(p.lane_steps)) for p in parts)
     padded_steps = sum(int(np.sum(p.n_steps)) for p in parts)
     return SweepResult(
-        outcomes={name: getattr(outcomes, name) for name in OUTCOME_NAMES},
-        status=np.asarray(outcomes.status),
+        outcomes=outcomes,
         n_steps=n_steps,
         lane_efficiency=padded_steps / max(lane_steps, 1),
         settings=settings,

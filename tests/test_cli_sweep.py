@@ -41,7 +41,7 @@ def api_sweep(releases):
 
 
 def assert_outcomes_equal(values, labels, result):
-    outcomes = np.column_stack([result.outcomes[c] for c in OUTCOME_COLUMNS])
+    outcomes = np.column_stack([getattr(result.outcomes, c) for c in OUTCOME_COLUMNS])
     # Exact: the same compiled batch of the same inputs, and repr round-trips floats.
     np.testing.assert_array_equal(values[:, -len(OUTCOME_COLUMNS) :], outcomes)
     assert labels == result.labels
@@ -88,9 +88,9 @@ def test_grid_csv_order_values_summary_and_heat_map(tmp_path, capsys):
 
     landed = labels.count("landed")
     assert f"status       {landed} landed, {9 - landed} not_landed, 0 failed" in out
-    best = int(np.argmax(np.where(result.landed, result.outcomes["range"], -np.inf)))
+    best = int(np.argmax(np.where(result.landed, result.outcomes.range, -np.inf)))
     assert re.search(
-        rf"^best range   {result.outcomes['range'][best]:.6g} m at row {best + 1}: "
+        rf"^best range   {result.outcomes.range[best]:.6g} m at row {best + 1}: "
         rf"launch_angle {angles[best]:.6g}, height {heights[best]:.6g}$",
         out,
         re.M,
@@ -105,7 +105,7 @@ def test_grid_csv_order_values_summary_and_heat_map(tmp_path, capsys):
     (mesh,) = [c for c in fig.axes[0].collections if isinstance(c, QuadMesh)]
     shown = mesh.get_array().reshape(3, 3)  # rows: heights; columns: angles
     np.testing.assert_array_equal(shown.mask, ~result.landed.reshape(3, 3).T)
-    ranges = result.outcomes["range"].reshape(3, 3).T
+    ranges = result.outcomes.range.reshape(3, 3).T
     np.testing.assert_array_equal(shown.compressed(), ranges[~shown.mask])
 
 
@@ -124,7 +124,7 @@ def test_one_varied_field_gives_a_line_plot(tmp_path, capsys):
     axis = {"launch_angle": values[:, 0]}
     fig = plot_sweep(result, "t_land", axis, axis, title="line")
     line = fig.axes[0].lines[0]
-    expected = np.where(result.landed, result.outcomes["t_land"], np.nan)
+    expected = np.where(result.landed, result.outcomes.t_land, np.nan)
     np.testing.assert_array_equal(line.get_ydata(), expected)
 
 

@@ -475,8 +475,8 @@ def test_plot_fit(status):
 
 
 def sweep_result(landed, values):
-    return types.SimpleNamespace(landed=np.asarray(landed), outcomes={"range": values,
-                                 "heading_change": values / 100})  # fmt: skip
+    outcomes = types.SimpleNamespace(range=values, heading_change=values / 100)
+    return types.SimpleNamespace(landed=np.asarray(landed), outcomes=outcomes)
 
 
 @pytest.mark.parametrize("degrees", [False, True])

@@ -8,11 +8,14 @@ import subprocess
 import sys
 import textwrap
 
+import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import frisbee_jax as fj
+from frisbee_jax.io import json_safe
 
 # The module, not the function of the same name that the package exports.
 sweep_mod = importlib.import_module("frisbee_jax.sweep")
@@ -57,11 +60,11 @@ def test_sweep_equals_single_solves_and_marks_each_status(capsys):
         for name in fj.OUTCOME_NAMES:
             # The engine takes the same steps as diffeqsolve and accumulates the same
             # apex and turn; only the landing's Newton iteration differs (to 1e-12 s).
-            assert result.outcomes[name][i] == pytest.approx(float(getattr(single, name)),
-                                                             rel=1e-9, abs=1e-9)  # fmt: skip
+            expected = float(getattr(single, name))
+            assert getattr(result.outcomes, name)[i] == pytest.approx(expected, rel=1e-9, abs=1e-9)
     # A throw that did not land has no outcomes: NaN, never a plausible number.
     for i in (2, 4, 5):
-        assert all(np.isnan(result.outcomes[name][i]) for name in fj.OUTCOME_NAMES), i
+        assert all(np.isnan(getattr(result.outcomes, name)[i]) for name in fj.OUTCOME_NAMES), i
     # The progress callable gets the throws done after each chunk; nothing is printed.
     assert calls == [(4, 7), (7, 7)]
     assert capsys.readouterr().err == ""
@@ -81,9 +84,11 @@ def test_chunks_as_they_finish_and_a_start_offset():
     for c in chunks:
         np.testing.assert_array_equal(c.status, whole.status[c.start : c.stop])
         for name in fj.OUTCOME_NAMES:
-            np.testing.assert_array_equal(c.outcomes[name], whole.outcomes[name][c.start : c.stop])
+            np.testing.assert_array_equal(
+                getattr(c.outcomes, name), getattr(whole.outcomes, name)[c.start : c.stop]
+            )
     assert chunks[1].labels[2] == "invalid_input"
-    assert all(np.isnan(chunks[1].outcomes[name][2]) for name in fj.OUTCOME_NAMES)
+    assert all(np.isnan(getattr(chunks[1].outcomes, name)[2]) for name in fj.OUTCOME_NAMES)
     rest = []
     tail = fj.sweep(batch, ULTRASTAR.coefficients, chunk_size=4, start=4, on_chunk=rest.append,
                     progress=lambda *a: rest.append(a), **SETTINGS)  # fmt: skip
@@ -91,12 +96,44 @@ def test_chunks_as_they_finish_and_a_start_offset():
     assert [getattr(c, "start", c) for c in rest] == [4, (8, 10), 8, (10, 10)]
     for name in fj.OUTCOME_NAMES:
         # Exact: the blocks are those of the whole sweep.
-        np.testing.assert_array_equal(tail.outcomes[name], whole.outcomes[name][4:])
+        np.testing.assert_array_equal(
+            getattr(tail.outcomes, name), getattr(whole.outcomes, name)[4:]
+        )
     np.testing.assert_array_equal(tail.status, whole.status[4:])
     done = fj.sweep(batch, ULTRASTAR.coefficients, chunk_size=4, start=10, **SETTINGS)
     assert len(done) == 0 and done.n_chunks == 0
+    assert done.outcomes.range.shape == done.status.shape == done.n_steps.shape == (0,)
     with pytest.raises(ValueError, match="start must be an integer from 0 to 10"):
         fj.sweep(batch, ULTRASTAR.coefficients, start=11, **SETTINGS)
+
+
+def test_results_are_modules_of_arrays():
+    """SweepResult and SweepChunk are equinox Modules: their leaves are the arrays
+    (the Outcomes of every throw, the step counts), the metadata static, so they pass
+    through jax.tree.map; as_json() gives every outcome, the labels and the metadata."""
+    chunks = []
+    f = _throws(5, seed=3)
+    f["speed"][1] = np.nan
+    result = fj.sweep(_batch(f), ULTRASTAR.coefficients, chunk_size=4, on_chunk=chunks.append,
+                      **SETTINGS)  # fmt: skip
+    for r in (result, *chunks):
+        assert isinstance(r, eqx.Module) and isinstance(r.outcomes, fj.Outcomes)
+        leaves = jax.tree.leaves(r)
+        assert len(leaves) == len(fj.OUTCOME_NAMES) + 2  # the outcomes, status, n_steps
+        assert all(isinstance(x, np.ndarray) and x.shape == (len(r.status),) for x in leaves)
+        np.testing.assert_array_equal(r.status, r.outcomes.status)
+    doubled = jax.tree.map(lambda x: 2 * x, result)
+    np.testing.assert_array_equal(doubled.outcomes.range, 2 * result.outcomes.range)
+    assert (doubled.settings, doubled.n_chunks, doubled.start) == (result.settings, 2, 0)
+    out = json.loads(json.dumps(json_safe(result.as_json()), allow_nan=False))
+    keys = ["outcomes", "status", "n_steps", "start", "settings", "lane_efficiency",
+            "n_devices", "chunk_size", "n_chunks", "seconds"]  # fmt: skip
+    assert list(out) == keys
+    assert list(out["outcomes"]) == list(fj.OUTCOME_NAMES)
+    assert out["status"] == result.labels and out["status"][1] == "invalid_input"
+    assert out["outcomes"]["range"][1] is None  # NaN: the throw did not land
+    assert out["outcomes"]["range"][0] == float(result.outcomes.range[0])
+    assert out["n_steps"] == result.n_steps.tolist() and out["chunk_size"] == 4
 
 
 def test_progress_bar_on_request(capsys):
@@ -136,7 +173,7 @@ def test_lanes_are_refilled():
     assert result.lane_efficiency > 0.9
     single = fj.outcomes(fj.Throw(**{k: float(v[17]) for k, v in f.items()}),
                          ULTRASTAR.coefficients, settings=result.settings)  # fmt: skip
-    assert result.outcomes["range"][17] == pytest.approx(float(single.range), rel=1e-9)
+    assert result.outcomes.range[17] == pytest.approx(float(single.range), rel=1e-9)
 
 
 def test_batched_coefficients():
@@ -150,9 +187,9 @@ def test_batched_coefficients():
     result = fj.sweep(throw, batched, progress=False, **settings)
     assert set(result.labels) == {"landed"}
     single = fj.outcomes(throw, c, settings=result.settings)
-    assert result.outcomes["y_land"][2] == pytest.approx(float(single.y_land), rel=1e-9)
+    assert result.outcomes.y_land[2] == pytest.approx(float(single.y_land), rel=1e-9)
     # A stronger nose-down moment banks this right-hand backhand further right.
-    assert np.all(np.diff(result.outcomes["y_land"]) < 0)
+    assert np.all(np.diff(result.outcomes.y_land) < 0)
 
 
 def test_errors():
@@ -185,7 +222,7 @@ DISTRIBUTED_SCRIPT = textwrap.dedent(
             break  # a one-device sweep of another process's device cannot run here
         r = fj.sweep(batch, c, chunk_size=4, lanes=2, progress=False, devices=devices,
                      **SETTINGS)
-        out[name] = {{"range": r.outcomes["range"].tolist(), "status": r.status.tolist(),
+        out[name] = {{"range": r.outcomes.range.tolist(), "status": r.status.tolist(),
                      "n_devices": r.n_devices}}
     print(json.dumps(out))
     """

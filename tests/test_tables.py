@@ -288,7 +288,7 @@ def test_sweep_and_sensitivity_fly_table_discs():
     for k, speed in enumerate((12.0, 14.0)):
         one = fj.outcomes(dataclasses.replace(throws, speed=speed), PC.coefficients, PC.disc,
                           rtol=1e-10, atol=1e-10, dt=None)  # fmt: skip
-        assert abs(float(result.outcomes["range"][k]) - float(one.range)) < 1e-6
+        assert abs(float(result.outcomes.range[k]) - float(one.range)) < 1e-6
     s = fj.sensitivity("range", dataclasses.replace(throws, speed=14.0), PC.coefficients,
                        PC.disc, dt=None)  # fmt: skip
     assert list(s.coefficients) == list(fj.TABLE_PARAMETER_NAMES)

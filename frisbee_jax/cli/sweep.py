@@ -246,7 +246,7 @@ def _best(result, field):
     """Index of the landed throw with the largest ``field``, or None."""
     import numpy as np
 
-    values = np.where(result.landed, result.outcomes[field], -np.inf)
+    values = np.where(result.landed, getattr(result.outcomes, field), -np.inf)
     if not result.landed.any():
         return None
     return int(np.argmax(values))
@@ -296,7 +296,7 @@ def run(args) -> int:
 
     from .. import STATUS_NAMES, save_figure, sweep
     from .._resumable import ChunkedTable
-    from ..outcomes import outcome_status_label
+    from ..outcomes import Outcomes, outcome_status_label
     from ..plot import plot_sweep
     from ._resolve import aero, environment
 
@@ -336,7 +336,7 @@ def run(args) -> int:
     kept_outcomes, kept_labels = _kept(table, len(columns))
 
     def append(chunk) -> None:
-        outputs = np.column_stack([chunk.outcomes[c] for c in OUTPUT_COLUMNS])
+        outputs = np.column_stack([getattr(chunk.outcomes, c) for c in OUTPUT_COLUMNS])
         rows = [
             (*inputs[chunk.start + i].tolist(), *outputs[i].tolist(), label)
             for i, label in enumerate(chunk.labels)
@@ -380,11 +380,13 @@ def run(args) -> int:
     codes = {outcome_status_label(i): i for i in range(len(STATUS_NAMES))}
     result = dataclasses.replace(
         result,
-        outcomes={
-            name: np.concatenate([kept_outcomes[name], result.outcomes[name]])
-            for name in OUTPUT_COLUMNS
-        },
-        status=np.array([codes[label] for label in labels], dtype=np.int32),
+        outcomes=Outcomes(
+            **{
+                name: np.concatenate([kept_outcomes[name], getattr(result.outcomes, name)])
+                for name in OUTPUT_COLUMNS
+            },
+            status=np.array([codes[label] for label in labels], dtype=np.int32),
+        ),
         n_steps=np.concatenate([np.zeros(table.resumed, np.int32), result.n_steps]),
     )
     if args.plot is not None:
@@ -418,7 +420,7 @@ def run(args) -> int:
         lines.append(
             wrap(
                 f"best {args.of:<8}",
-                f"{result.outcomes[args.of][best]:.6g} {unit} at row {best + 1}: {at}",
+                f"{getattr(result.outcomes, args.of)[best]:.6g} {unit} at row {best + 1}: {at}",
                 indent=13,
                 width=100,
             )
