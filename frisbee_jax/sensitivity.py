@@ -6,15 +6,17 @@ Jacobian through the solve (including the moving landing time; ``adjoint="revers
 takes one reverse-mode gradient instead): the derivative
 of an outcome f with respect to each initial-state component and each
 coefficient, and optionally the elasticities ``∂ log f / ∂ log p = (p / f) ∂f/∂p``
-(the relative change of f per relative change of p; undefined, reported as
-``None``, where p = 0 or f = 0).
+(the relative change of f per relative change of p; undefined where p = 0 or
+f = 0: NaN in the result, ``None`` in its dict views and its JSON).
 """
 
 import dataclasses
 import math
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
+from jaxtyping import Array, Float
 
 from ._checks import check_inputs
 from .aerodynamics import Coefficients
@@ -22,6 +24,7 @@ from .outcomes import OUTCOME_NAMES, outcome_status_label, outcomes
 from .parameters import Disc, Environment
 from .simulation import LANDED
 from .state import STATE_NAMES, State
+from .tables import TableCoefficients
 
 __all__ = ["sensitivity", "Sensitivity", "OUTCOME_ALIASES", "resolve_outcome"]
 
@@ -46,34 +49,57 @@ def resolve_outcome(name: str) -> str:
     return name
 
 
-@dataclasses.dataclass(frozen=True)
-class Sensitivity:
-    """An outcome and its derivatives.
+class Sensitivity(eqx.Module):
+    """An outcome f and its derivatives with respect to the release and the
+    coefficients: a pytree of arrays in the package's own Modules, the names and the
+    status as static fields.
 
     Attributes:
-        outcome: the outcome's name.
-        value: its value (SI units, see ``outcomes.py``); NaN when the throw did not
-            land (or the solve failed), as are then all the derivatives.
-        state: ``{state name: ∂f/∂(initial state component)}``.
-        coefficients: ``{coefficient name: ∂f/∂coefficient}``.
-        status: ``"landed"``, ``"not_landed"`` or the solver's failure reason.
-        relative: whether ``state`` and ``coefficients`` hold elasticities
-            (``None`` where undefined) instead of derivatives.
+        value: the outcome's value, a 0-d array (SI units, see ``outcomes.py``); NaN
+            when the throw did not land (or the solve failed), as are then all the
+            derivatives.
+        state: a :class:`~frisbee_jax.State` of ∂f/∂(initial state component) [unit of
+            f per unit of the component: per m, m/s, rad, rad/s]; ``state.z`` is ∂f/∂z.
+        coefficients: ∂f/∂(coefficient) [unit of f per unit of the coefficient], in the
+            type of the model's coefficients (:class:`~frisbee_jax.Coefficients` or
+            :class:`~frisbee_jax.TableCoefficients`, with its static options or
+            tables); ``coefficients.C_lo`` is ∂f/∂C_lo.  Its parameters are
+            ``coefficients.parameter_names``.
+        outcome: the outcome's name (static).
+        status: ``"landed"``, ``"not_landed"`` or the solver's failure reason (static).
+        relative: whether ``state`` and ``coefficients`` hold the elasticities
+            (p / f) ∂f/∂p [-] instead of derivatives (static).
+        undefined: the names (state or coefficient) whose elasticity is undefined,
+            where p = 0 or f = 0: NaN in ``state`` or ``coefficients``, ``None`` in the
+            dict views and the JSON (static; empty for derivatives).
     """
 
-    outcome: str
-    value: float
-    state: dict[str, float | None]
-    coefficients: dict[str, float | None]
-    status: str
-    relative: bool = False
+    value: Float[Array, ""]
+    state: State
+    coefficients: Coefficients | TableCoefficients
+    outcome: str = eqx.field(static=True)
+    status: str = eqx.field(static=True)
+    relative: bool = eqx.field(default=False, static=True)
+    undefined: tuple[str, ...] = eqx.field(default=(), static=True)
+
+    def state_dict(self) -> dict[str, float | None]:
+        """``{state name: ∂f/∂component}`` (or the elasticity; ``None`` where undefined)."""
+        return {n: self._entry(self.state, n) for n in STATE_NAMES}
+
+    def coefficients_dict(self) -> dict[str, float | None]:
+        """``{coefficient name: ∂f/∂coefficient}`` (or the elasticity; ``None`` where
+        undefined), in the order of ``coefficients.parameter_names``."""
+        return {n: self._entry(self.coefficients, n) for n in self.coefficients.parameter_names}
+
+    def _entry(self, tree, name: str) -> float | None:
+        return None if name in self.undefined else float(getattr(tree, name))
 
     def as_json(self) -> dict:
         """``{"outcome", "value", "gradient": {"state", "coefficients"}}`` (plus status)."""
         return {
             "outcome": self.outcome,
-            "value": self.value,
-            "gradient": {"state": self.state, "coefficients": self.coefficients},
+            "value": float(self.value),
+            "gradient": {"state": self.state_dict(), "coefficients": self.coefficients_dict()},
             "status": self.status,
             "relative": self.relative,
         }
@@ -145,17 +171,27 @@ def sensitivity(
             jnp.full_like(g_coef, jnp.nan),
         )
 
+    def undefined(p) -> bool:
+        return relative and (float(p) == 0 or value == 0)
+
     def scale(g, p):
         g, p = float(g), float(p)
         if not relative:
             return g
-        return None if (p == 0 or value == 0) else g * p / value
+        return math.nan if undefined(p) else g * p / value
 
     return Sensitivity(
+        value=jnp.asarray(value),
+        state=State(*(scale(g, p) for g, p in zip(g_state, y0, strict=True))),
+        coefficients=dataclasses.replace(
+            coefficients, **{n: scale(g, p) for n, g, p in zip(names, g_coef, c0, strict=True)}
+        ),
         outcome=field,
-        value=value,
-        state={n: scale(g, p) for n, g, p in zip(STATE_NAMES, g_state, y0, strict=True)},
-        coefficients={n: scale(g, p) for n, g, p in zip(names, g_coef, c0, strict=True)},
         status=outcome_status_label(status),
         relative=relative,
+        undefined=tuple(
+            n
+            for n, p in [*zip(STATE_NAMES, y0, strict=True), *zip(names, c0, strict=True)]
+            if undefined(p)
+        ),
     )

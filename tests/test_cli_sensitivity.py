@@ -10,6 +10,8 @@ max_height differentiates the output grid as well and would compile another.
 import json
 import re
 
+import equinox as eqx
+import jax
 import numpy as np
 import pytest
 
@@ -78,6 +80,35 @@ def test_relative_gives_elasticities_and_null_where_p_is_zero(tmp_path, capsys):
     assert abs(plain["gradient"]["coefficients"]["C_M0"]) > 0.1
     assert re.search(r"^  C_M0\s+0\s+\S+\s+undefined$", out, re.M), out
     assert "largest      u +2.38" in out  # the release speed dominates
+
+
+def test_the_result_is_a_module_of_arrays():
+    """A Sensitivity is an equinox Module: the value, a State of derivatives and the
+    model's own coefficients type of derivatives, all arrays; names and status static.
+    An undefined elasticity is NaN in the arrays, None in the dict views and JSON."""
+    c = BFFL8.reconstructed
+    plain = fj.sensitivity("range", BFFL8_Y0, c, **SETTINGS)
+    rel = fj.sensitivity("range", BFFL8_Y0, c, relative=True, **SETTINGS)
+    for s in (plain, rel):
+        assert isinstance(s, eqx.Module) and isinstance(s.state, fj.State)
+        assert type(s.coefficients) is type(c) and s.coefficients.options() == c.options()
+        leaves = jax.tree.leaves(s)
+        assert len(leaves) == 1 + 12 + len(fj.ALL_COEFFICIENT_NAMES)
+        assert all(isinstance(x, jax.Array) and x.shape == () for x in leaves)
+    assert plain.undefined == () and not plain.relative
+    assert float(plain.coefficients.C_lo) == plain.coefficients_dict()["C_lo"]
+    assert "C_M0" in rel.undefined and np.isnan(float(rel.coefficients.C_M0))
+    assert rel.coefficients_dict()["C_M0"] is None
+    assert float(rel.state.u) == pytest.approx(
+        float(BFFL8_Y0[3]) / float(plain.value) * float(plain.state.u), rel=1e-15
+    )
+    doubled = jax.tree.map(lambda x: 2 * x, plain)
+    assert float(doubled.state.u) == 2 * float(plain.state.u)
+    assert (doubled.outcome, doubled.status, doubled.relative) == ("range", "landed", False)
+    assert plain.as_json()["gradient"] == {
+        "state": plain.state_dict(),
+        "coefficients": plain.coefficients_dict(),
+    }
 
 
 def test_not_landed_writes_the_json_and_exits_1(tmp_path, capsys):

@@ -291,8 +291,9 @@ def test_sweep_and_sensitivity_fly_table_discs():
         assert abs(float(result.outcomes.range[k]) - float(one.range)) < 1e-6
     s = fj.sensitivity("range", dataclasses.replace(throws, speed=14.0), PC.coefficients,
                        PC.disc, dt=None)  # fmt: skip
-    assert list(s.coefficients) == list(fj.TABLE_PARAMETER_NAMES)
-    assert s.coefficients["C_L_scale"] > 0  # more lift, further
+    assert isinstance(s.coefficients, fj.TableCoefficients)
+    assert list(s.coefficients_dict()) == list(fj.TABLE_PARAMETER_NAMES)
+    assert s.coefficients.C_L_scale > 0  # more lift, further
 
 
 # --------------------------------------------------------------- file format

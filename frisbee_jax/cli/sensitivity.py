@@ -164,20 +164,20 @@ def run(args) -> int:
         *([wind_line(args.wind, rel.state0)] if args.wind is not None else []),
         *environment_lines,
         f"status       {grad.status}",
-        f"{field:<12} {grad.value:.6g} {unit}",
+        f"{field:<12} {float(grad.value):.6g} {unit}",
         "",
         f"derivatives df/dp of f = {field} [{unit} per unit of p]"
         + ("; elasticities (p/f) df/dp [-]" if rela else ""),
     ]
     state_values = dict(zip(STATE_NAMES, map(float, rel.state0), strict=True))
     coefficient_values = model.coefficients.as_dict()
-    el_state = rela.state if rela else None
-    el_coef = rela.coefficients if rela else None
-    lines += _table("state", STATE_NAMES, state_values, STATE_UNITS, grad.state, el_state)
+    el_state = rela.state_dict() if rela else None
+    el_coef = rela.coefficients_dict() if rela else None
+    lines += _table("state", STATE_NAMES, state_values, STATE_UNITS, grad.state_dict(), el_state)
     names = tuple(model.coefficients.parameter_names)  # a linear or a table disc's
-    lines += _table("coefficient", names, coefficient_values, {}, grad.coefficients, el_coef)
+    lines += _table("coefficient", names, coefficient_values, {}, grad.coefficients_dict(), el_coef)
     if rela:
-        defined = {**rela.state, **rela.coefficients}
+        defined = {**el_state, **el_coef}
         ranked = sorted(
             ((n, e) for n, e in defined.items() if e is not None), key=lambda ne: -abs(ne[1])
         )
