@@ -105,9 +105,9 @@ def _convergence(ax, result, objective) -> None:
     if len(history):
         ax.set_xlim(0.5, len(history) + 0.5)
     rs = result.random_search_best
-    if rs is not None and rs.get("loss") is not None and math.isfinite(rs["loss"]):
-        ax.axhline(objective.value_of_loss(rs["loss"]), color="C1", ls="--",
-                   label=f"random search, best of {rs['n']} throws")  # fmt: skip
+    if rs is not None and math.isfinite(rs.loss):
+        ax.axhline(objective.value_of_loss(float(rs.loss)), color="C1", ls="--",
+                   label=f"random search, best of {rs.n} throws")  # fmt: skip
     ax.set_title("convergence", **TITLE)
     ax.set(xlabel="optimiser step", ylabel=pretty_unit(objective.value_label))
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
@@ -148,8 +148,6 @@ def plot_design(result, objective, trajectory=None, *, title=None, degrees=False
         _convergence(fig.add_subplot(grid[0, 1]), result, objective)
         set_title(fig, title, None)
         return fig
-    from .throw import Throw
-
     rows = rows_of(trajectory)
     fig = new_figure((16.0, 12.0))
     grid = fig.add_gridspec(3, 3, height_ratios=(1.3, 1.0, 1.0))
@@ -161,7 +159,7 @@ def plot_design(result, objective, trajectory=None, *, title=None, degrees=False
     cells = [grid[1 + i // 3, i % 3] for i in range(len(STATE_PANELS))]
     states = state_axes(fig, cells, degrees, environment)
     draw_states(fig, states, rows, None, degrees, environment)
-    release = release_text(Throw(**result.throw), degrees) if result.throw else None
+    release = release_text(result.throw, degrees) if result.throw is not None else None
     set_title(fig, title, release)
     return fig
 

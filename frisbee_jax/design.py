@@ -32,27 +32,29 @@ nose and roll within ±0.8 rad, spin −150 to 150 rad/s (either hand), release
 height 0.5–2 m.
 """
 
-import dataclasses
 import functools
 import math
 import time
+import warnings
 from typing import NamedTuple
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
+from jaxtyping import Float
 
 from .aerodynamics import Coefficients
 from .objectives import Objective
-from .outcomes import OUTCOME_NAMES, flight_outcomes, outcome_status_label
+from .outcomes import Outcomes, flight_outcomes, outcome_status_label
 from .parameters import Disc, Environment
 from .settings import DESIGN, SolveSettings
 from .simulation import LANDED, resolve_settings, simulate
-from .state import STATE_NAMES
+from .state import State
 from .throw import THROW_FIELDS, Throw
 
-__all__ = ["DEFAULT_BOUNDS", "DESIGN_FIELDS", "DesignResult", "design_throw"]
+__all__ = ["DEFAULT_BOUNDS", "DESIGN_FIELDS", "DesignResult", "RandomSearchBest", "design_throw"]
 
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
     "speed": (5.0, 30.0),
@@ -82,58 +84,107 @@ class _Model(NamedTuple):
     objective: Objective
 
 
-@dataclasses.dataclass(frozen=True)
-class DesignResult:
-    """The outcome of :func:`design_throw`.
+class RandomSearchBest(eqx.Module):
+    """The best of the random releases :func:`design_throw` checks its optimum against.
 
     Attributes:
-        objective: the objective's name.
-        value: the objective's value at the optimum (natural units; for a
-            combined objective, the loss).
-        loss: the minimised loss at the optimum.
-        throw: ``{field: value}`` of the designed release.
-        state0: ``{state name: value}`` of its 12-state.
-        outcome: ``{outcome: value}`` of the re-simulated flight, plus the
-            objective's report (e.g. ``time_inside_exact`` for hover).
-        status: ``"landed"`` when a valid optimum was found, else the reason.
-        history: best loss over all starts (frozen ones keep their best) after
-            each step.
-        start_losses: final best loss of each start (inf for a start that never
-            produced a valid flight).
-        start_status: per start, ``"ok"`` or why it was frozen.
-        random_search_best: ``{"value", "loss", "throw", "n"}`` of the random search.
-        steps: steps taken; stopped: why the descent stopped (converged, the step
-            budget, or every start failed); seconds: wall time [s].
+        value: the objective's value there, a 0-d array (natural units of the
+            objective); NaN when no random release gave a valid flight.
+        loss: the loss there, a 0-d array; NaN when none did.
+        throw: that release, a :class:`~frisbee_jax.Throw` [SI units], or None when
+            none did.
+        n: how many random releases were simulated (static).
     """
 
-    objective: str
-    value: float
-    loss: float
-    throw: dict
-    state0: dict
-    outcome: dict
-    status: str
-    history: list
-    start_losses: list
-    start_status: list
-    random_search_best: dict | None
-    steps: int
-    stopped: str
-    seconds: float
+    value: Float[np.ndarray, ""]
+    loss: Float[np.ndarray, ""]
+    throw: Throw | None
+    n: int = eqx.field(static=True)
 
     def as_json(self) -> dict:
+        """``{"value", "loss", "throw": {field: value}, "n"}``; ``None`` for the
+        value, the loss and the throw when no random release gave a valid flight."""
+        if self.throw is None:
+            return {"value": None, "loss": None, "throw": None, "n": self.n}
+        return {"value": float(self.value), "loss": float(self.loss),
+                "throw": self.throw.as_dict(), "n": self.n}  # fmt: skip
+
+
+class DesignResult(eqx.Module):
+    """The outcome of :func:`design_throw`: a pytree of arrays, in the package's own
+    Modules where there is one (the designed :class:`~frisbee_jax.Throw`, its
+    :class:`~frisbee_jax.State`, its :class:`~frisbee_jax.Outcomes`); names, status
+    strings and counts are static fields.
+
+    Attributes:
+        value: the objective's value at the optimum, a 0-d array (natural units: m
+            for ``Range``, m² for ``Target``, rad for ``Curve``, s for ``Hover``; for a
+            combined objective, the loss); NaN when no start produced a valid flight.
+        loss: the minimised loss at the optimum, a 0-d array; NaN likewise.
+        throw: the designed release, a :class:`~frisbee_jax.Throw` [m/s, rad, rad/s,
+            m]; None when no start produced a valid flight.
+        state0: its 12-state, a :class:`~frisbee_jax.State` [m, m/s, rad, rad/s];
+            None likewise.
+        outcome: the :class:`~frisbee_jax.Outcomes` of the re-simulated flight [s, m,
+            rad]; None likewise.
+        report: the objective's diagnostics of that flight, ``{name: 0-d array}``
+            (``miss_distance`` [m] for ``Target``, ``time_inside_exact`` [s] for
+            ``Hover``; empty for the others and without a flight).
+        history: best loss over all starts (frozen ones keep their best) after each
+            step, shape (steps,).
+        start_losses: final best loss of each start, shape (starts,) (inf for a start
+            that never produced a valid flight).
+        random_search_best: the :class:`RandomSearchBest` of the random search, or
+            None without one.
+        objective: the objective's name (static).
+        status: ``"landed"`` when a valid optimum was found, else the reason (static).
+        start_status: per start, ``"ok"`` or why it was frozen (static).
+        steps: steps taken (static).
+        stopped: why the descent stopped: converged, the step budget, or every start
+            failed (static).
+        seconds: wall time [s] (static).
+    """
+
+    value: Float[np.ndarray, ""]
+    loss: Float[np.ndarray, ""]
+    throw: Throw | None
+    state0: State | None
+    outcome: Outcomes | None
+    report: dict[str, Float[np.ndarray, ""]]
+    history: Float[np.ndarray, " steps"]
+    start_losses: Float[np.ndarray, " starts"]
+    random_search_best: RandomSearchBest | None
+    objective: str = eqx.field(static=True)
+    status: str = eqx.field(static=True)
+    start_status: tuple[str, ...] = eqx.field(static=True)
+    steps: int = eqx.field(static=True)
+    stopped: str = eqx.field(static=True)
+    seconds: float = eqx.field(static=True)
+
+    def outcome_dict(self) -> dict[str, float]:
+        """``{outcome: value}`` of the re-simulated flight, then the objective's
+        report (as in the JSON); empty without a flight."""
+        if self.outcome is None:
+            return {}
+        return {**self.outcome.as_dict(), **{k: float(v) for k, v in self.report.items()}}
+
+    def as_json(self) -> dict:
+        """The JSON of ``frisbee design`` (numbers as floats, the non-finite ones
+        included: :func:`~frisbee_jax.io.json_safe` makes them null); ``throw``,
+        ``state0`` and ``outcome`` are empty when no start produced a valid flight."""
+        rs = self.random_search_best
         return {
             "objective": self.objective,
-            "value": self.value,
-            "loss": self.loss,
-            "throw": self.throw,
-            "state0": self.state0,
-            "outcome": self.outcome,
-            "random_search_best": self.random_search_best,
-            "history": self.history,
+            "value": float(self.value),
+            "loss": float(self.loss),
+            "throw": {} if self.throw is None else self.throw.as_dict(),
+            "state0": {} if self.state0 is None else self.state0.as_dict(),
+            "outcome": self.outcome_dict(),
+            "random_search_best": None if rs is None else rs.as_json(),
+            "history": [float(x) for x in self.history],
             "status": self.status,
-            "start_losses": self.start_losses,
-            "start_status": self.start_status,
+            "start_losses": [float(x) for x in self.start_losses],
+            "start_status": list(self.start_status),
             "steps": self.steps,
             "stopped": self.stopped,
             "seconds": self.seconds,
@@ -310,12 +361,20 @@ def design_throw(
     rs = None
     if random_search:
         rs = _random_search(evaluate, model, free, fixed, bounds, starts * n_taken, seed, starts)
+    if rs is not None:  # the random search's best as a Module (its Throw was checked)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            rs_throw = None if rs["throw"] is None else Throw(**rs["throw"])
+        rs = RandomSearchBest(value=np.asarray(math.nan if rs["value"] is None else rs["value"]),
+                              loss=np.asarray(math.nan if rs["loss"] is None else rs["loss"]),
+                              throw=rs_throw, n=rs["n"])  # fmt: skip
     if not valid.any():
         return DesignResult(
-            objective=objective.name, value=float("nan"), loss=float("nan"), throw={}, state0={},
-            outcome={}, status="no start produced a valid flight", history=history,
-            start_losses=[float("inf")] * starts, start_status=start_status,
-            random_search_best=rs, steps=n_taken, stopped=stopped,
+            value=np.asarray(math.nan), loss=np.asarray(math.nan), throw=None, state0=None,
+            outcome=None, report={}, history=np.asarray(history, float),
+            start_losses=np.full(starts, math.inf), random_search_best=rs,
+            objective=objective.name, status="no start produced a valid flight",
+            start_status=tuple(start_status), steps=n_taken, stopped=stopped,
             seconds=time.perf_counter() - start_time,
         )  # fmt: skip
     k = int(np.argmin(np.where(valid, bl, np.inf)))
@@ -325,21 +384,22 @@ def design_throw(
     _, _, trajs = evaluate(jnp.broadcast_to(best_z[k], best_z.shape), model)
     traj = jax.tree.map(lambda x: x[0], trajs)
     y0 = throw.to_state().to_array()
-    out = flight_outcomes(traj, y0)
-    outcome = {name: float(getattr(out, name)) for name in OUTCOME_NAMES}
-    outcome.update(objective.report(traj, y0))
+    report = objective.report(traj, y0)
     return DesignResult(
-        objective=objective.name,
-        value=float(objective.value(traj, y0)),
-        loss=float(objective.loss(traj, y0)),
-        throw=throw.as_dict(),
-        state0={n: float(v) for n, v in zip(STATE_NAMES, y0, strict=True)},
-        outcome=outcome,
-        status=outcome_status_label(traj.status),
-        history=history,
-        start_losses=[float(x) if v else float("inf") for x, v in zip(bl, valid, strict=True)],
-        start_status=start_status,
+        value=np.asarray(float(objective.value(traj, y0))),
+        loss=np.asarray(float(objective.loss(traj, y0))),
+        throw=throw,
+        state0=State.from_array(y0),
+        outcome=flight_outcomes(traj, y0),
+        report={name: np.asarray(float(v)) for name, v in report.items()},
+        history=np.asarray(history, float),
+        start_losses=np.array(
+            [float(x) if v else math.inf for x, v in zip(bl, valid, strict=True)]
+        ),
         random_search_best=rs,
+        objective=objective.name,
+        status=outcome_status_label(traj.status),
+        start_status=tuple(start_status),
         steps=n_taken,
         stopped=stopped,
         seconds=time.perf_counter() - start_time,

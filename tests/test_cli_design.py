@@ -13,11 +13,13 @@ import json
 import math
 import re
 
+import numpy as np
 import pytest
 
 import frisbee_jax as fj
 from frisbee_jax.cli import design as cli_design
 from frisbee_jax.cli import main
+from frisbee_jax.design import RandomSearchBest
 from tests.helpers import PNG_SIGNATURE, ULTRASTAR, assert_one_error_line
 
 TARGET_X, TARGET_Y = 25.0, 3.0
@@ -176,11 +178,14 @@ def test_no_valid_start_writes_the_json_and_exits_1(tmp_path, capsys, monkeypatc
     def failed(objective, coefficients, disc, environment, **kw):
         calls.append((objective, kw))
         return fj.DesignResult(
-            objective=objective.name, value=math.nan, loss=math.nan, throw={}, state0={},
-            outcome={}, status="no start produced a valid flight", history=[math.inf] * 3,
-            start_losses=[math.inf] * 2, start_status=["not_landed"] * 2,
-            random_search_best={"value": None, "loss": None, "throw": None, "n": 6},
-            steps=3, stopped="every start failed (step 3)", seconds=0.1,
+            value=np.asarray(math.nan), loss=np.asarray(math.nan), throw=None, state0=None,
+            outcome=None, report={}, history=np.full(3, math.inf),
+            start_losses=np.full(2, math.inf),
+            random_search_best=RandomSearchBest(value=np.asarray(math.nan),
+                                                loss=np.asarray(math.nan), throw=None, n=6),
+            objective=objective.name, status="no start produced a valid flight",
+            start_status=("not_landed",) * 2, steps=3, stopped="every start failed (step 3)",
+            seconds=0.1,
         )  # fmt: skip
 
     monkeypatch.setattr(cli_design, "design_throw", failed)

@@ -1,12 +1,16 @@
 """Throw design: a known optimum, bounds and fixed fields, failed starts, re-simulation."""
 
+import json
 import math
 
+import equinox as eqx
 import jax
 import numpy as np
 import pytest
 
 import frisbee_jax as fj
+from frisbee_jax.design import RandomSearchBest
+from frisbee_jax.io import json_safe
 
 G = 9.7935
 # Drag-free: the disc is a projectile, so the range-optimal launch angle from a
@@ -36,28 +40,28 @@ def test_finds_the_drag_free_optimum_and_respects_the_setup():
     # Adam with the cosine schedule gets within ~1e-7 of it in 150 steps.
     assert result.value == pytest.approx(range_star, rel=1e-6)
     assert result.value <= range_star * (1 + 1e-9)  # cannot beat the analytic optimum
-    assert result.throw["launch_angle"] == pytest.approx(theta_star, abs=3e-3)
+    assert float(result.throw.launch_angle) == pytest.approx(theta_star, abs=3e-3)
     # Fixed fields are exactly the given values; the free one is inside its bounds.
     for name, value in {"speed": 10.0, "height": 1.0, "nose": 0.0, "spin": -60.0}.items():
-        assert result.throw[name] == value
+        assert float(getattr(result.throw, name)) == value
     lo, hi = fj.DEFAULT_BOUNDS["launch_angle"]
-    assert lo < result.throw["launch_angle"] < hi
+    assert lo < float(result.throw.launch_angle) < hi
     # Multi-start: the reported optimum is the best start.
     assert result.loss == pytest.approx(min(result.start_losses), rel=1e-12)
     assert result.history[-1] == pytest.approx(result.loss, rel=1e-9)
     # Gradient descent matches or beats a random search of the same budget.
     rs = result.random_search_best
-    assert rs["n"] == 4 * result.steps and result.loss <= rs["loss"] + 1e-9
+    assert rs.n == 4 * result.steps and result.loss <= rs.loss + 1e-9
     # The designed throw re-simulated through simulate reproduces the outcome.
-    throw = fj.Throw(**result.throw)
+    throw = result.throw
     traj = fj.simulate(throw.to_state(), fj.Coefficients.zero(), t_end=2.0, dt=0.05,
                        rtol=1e-10, atol=1e-10)  # fmt: skip
     o = fj.flight_outcomes(traj, throw.to_state())
     for name in fj.OUTCOME_NAMES:
-        assert float(getattr(o, name)) == pytest.approx(result.outcome[name], abs=1e-9)
-    np.testing.assert_allclose(
-        [result.state0[n] for n in fj.STATE_NAMES], throw.to_state().to_array(), atol=1e-12
-    )
+        assert float(getattr(o, name)) == pytest.approx(
+            float(getattr(result.outcome, name)), abs=1e-9
+        )
+    np.testing.assert_allclose(result.state0.to_array(), throw.to_state().to_array(), atol=1e-12)
 
 
 @pytest.mark.slow
@@ -72,8 +76,8 @@ def test_a_failed_start_never_wins():
     g_t = G * 2.0
     a = (g_t**2 - 2 * G * 1.0) / (2 * g_t)
     theta_limit = math.asin(a / 15.0)
-    assert result.throw["launch_angle"] <= theta_limit + 1e-9
-    assert result.outcome["t_land"] <= 2.0
+    assert float(result.throw.launch_angle) <= theta_limit + 1e-9
+    assert float(result.outcome.t_land) <= 2.0
     assert np.isfinite(result.value)
 
 
@@ -135,9 +139,41 @@ def test_new_values_reuse_the_compiled_step(caplog):
     assert not [m for m in compiled if "step" in m or "evaluate" in m], compiled
     # And the new values were used.
     assert first.steps == 2 and second.steps == 3
-    assert second.throw["speed"] == 9.0 and second.throw["height"] == 1.5
-    assert 0.1 < second.throw["launch_angle"] < 0.5
-    assert second.random_search_best["n"] == 4 * 3
+    assert float(second.throw.speed) == 9.0 and float(second.throw.height) == 1.5
+    assert 0.1 < float(second.throw.launch_angle) < 0.5
+    assert second.random_search_best.n == 4 * 3
     # The random search reports a whole release, fixed fields included.
-    assert second.random_search_best["throw"]["spin"] == -40.0
-    assert set(second.random_search_best["throw"]) == set(fj.THROW_FIELDS)
+    assert float(second.random_search_best.throw.spin) == -40.0
+    assert set(second.random_search_best.as_json()["throw"]) == set(fj.THROW_FIELDS)
+
+
+def test_the_result_is_a_module_of_arrays():
+    """A DesignResult is an equinox Module: the designed Throw, its State and its
+    Outcomes, the losses as arrays, the names and counts static; it passes through
+    jax.tree.map, and as_json() is the JSON of frisbee design."""
+    result = _design(10.0, steps=3)
+    assert isinstance(result, eqx.Module) and isinstance(result.throw, fj.Throw)
+    assert isinstance(result.state0, fj.State) and isinstance(result.outcome, fj.Outcomes)
+    assert isinstance(result.random_search_best, RandomSearchBest) and result.report == {}
+    leaves = jax.tree.leaves(result)
+    assert all(isinstance(x, np.ndarray | jax.Array) for x in leaves)
+    assert result.history.shape == (3,) and result.start_losses.shape == (4,)
+    np.testing.assert_array_equal(result.state0.to_array(), result.throw.to_state().to_array())
+    doubled = jax.tree.map(lambda x: 2 * x, result)
+    assert float(doubled.throw.speed) == 20.0 and float(doubled.loss) == 2 * float(result.loss)
+    assert (doubled.steps, doubled.stopped, doubled.status) == (3, result.stopped, "landed")
+    out = result.as_json()
+    assert list(out) == [
+        "objective", "value", "loss", "throw", "state0", "outcome", "random_search_best",
+        "history", "status", "start_losses", "start_status", "steps", "stopped", "seconds",
+    ]  # fmt: skip
+    assert out["throw"] == result.throw.as_dict() and out["state0"] == result.state0.as_dict()
+    assert out["outcome"] == result.outcome.as_dict() == result.outcome_dict()
+    assert out["history"] == result.history.tolist() and out["start_status"] == ["ok"] * 4
+    assert out["random_search_best"] == {
+        "value": float(result.random_search_best.value),
+        "loss": float(result.random_search_best.loss),
+        "throw": result.random_search_best.throw.as_dict(),
+        "n": 12,
+    }
+    json.dumps(json_safe(out), allow_nan=False)

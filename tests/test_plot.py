@@ -380,11 +380,11 @@ def test_batched_trajectory_is_refused(flights):
 
 def design_result(objective, history, throw=None, rs_loss=None):
     """What plot_design reads of a DesignResult."""
+    rs = types.SimpleNamespace(loss=math.nan if rs_loss is None else rs_loss, n=12)
     return types.SimpleNamespace(
-        objective=objective.name, history=history,
-        throw={} if throw is None else throw.as_dict(),
+        objective=objective.name, history=np.asarray(history), throw=throw,
         status="landed" if throw is not None else "no start produced a valid flight",
-        random_search_best={"value": None, "loss": rs_loss, "throw": None, "n": 12},
+        random_search_best=rs,
     )  # fmt: skip
 
 

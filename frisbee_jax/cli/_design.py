@@ -15,11 +15,10 @@ PLOT_DT = 0.01  # [s], output spacing of the re-simulated flight in the figure
 
 def designed_flight(result, coefficients, disc, env, *, t_end, rtol, atol, max_steps):
     """The designed release re-simulated on a fine grid (``PLOT_DT``) for the figure."""
-    from .. import Throw, simulate
+    from .. import simulate
 
-    throw = Throw(**result.throw)
     return simulate(
-        throw.to_state().to_array(), coefficients, disc, env,
+        result.throw.to_state().to_array(), coefficients, disc, env,
         t_end=t_end, dt=PLOT_DT, ground=True, rtol=rtol, atol=atol, max_steps=max_steps,
     )  # fmt: skip
 
@@ -32,33 +31,32 @@ def design_lines(result, objective, starts: int, steps: int) -> list[str]:
     """The summary lines of a design: the value vs the random search, the designed
     release, its landing and the status."""
     what, unit = objective.label, objective.unit
-    rs = result.random_search_best or {}
+    rs = result.random_search_best
     rs_text = (
-        f"{_g(rs.get('value'))} {unit} (best of {rs['n']} random throws in the same bounds)"
-        if rs
+        f"{_g(float(rs.value))} {unit} (best of {rs.n} random throws in the same bounds)"
+        if rs is not None
         else "- (no random search)"
     )
     better = ""
-    if rs.get("loss") is not None and math.isfinite(result.loss):
+    if rs is not None and rs.throw is not None and math.isfinite(result.loss):
         better = (
             "; gradient descent is better"
-            if result.loss < rs["loss"]
+            if float(result.loss) < float(rs.loss)
             else ("; the random search is better")
         )
     n_ok = sum(s == "ok" for s in result.start_status)
     failed = [s for s in result.start_status if s != "ok"]
     lines = [
-        f"{what:<12} {_g(result.value)} {unit} (gradient descent: {starts} starts, "
+        f"{what:<12} {_g(float(result.value))} {unit} (gradient descent: {starts} starts, "
         f"{result.steps} steps of at most {steps})",
         wrap("random       ", rs_text + better, width=SUMMARY_WIDTH),
         wrap("stopped      ", result.stopped, width=SUMMARY_WIDTH),
     ]
-    if result.throw:
-        from .. import Throw
+    if result.throw is not None:
         from ._resolve import release_line
 
-        lines.append(release_line(Throw(**result.throw)))
-        o = result.outcome
+        lines.append(release_line(result.throw))
+        o = result.outcome_dict()
         landing = (
             f"t = {_g(o['t_land'], '.4f')} s, x = {_g(o['x_land'], '.4f')} m, "
             f"y = {_g(o['y_land'], '.4f')} m; range {_g(o['range'], '.4f')} m, max height "

@@ -183,7 +183,7 @@ def _design_range():
     finally:
         done()
     trajectory = None
-    if result.throw:
+    if result.throw is not None:
         trajectory = designed_flight(
             result, preset.coefficients, preset.disc, Environment(),
             t_end=T_END, rtol=DESIGN_TOL, atol=DESIGN_TOL, max_steps=DEFAULT_MAX_STEPS,
@@ -253,7 +253,7 @@ def run(args) -> int:
     print("\n".join(table))
     print(f"wrote into {out}: {', '.join(written)}")
     print(f"time         {time.perf_counter() - start:.1f} s")
-    if design is not None and not design[0].throw:
+    if design is not None and design[0].throw is None:
         print(f"{PROG}: design failed: {design[0].status}", file=sys.stderr)
         return 1
     failed = [

@@ -334,7 +334,7 @@ def run(args) -> int:
         raise CLIError(str(e)) from None
     finally:
         done()
-    ok = bool(result.throw)
+    ok = result.throw is not None
     trajectory = None
     if ok and args.plot is not None:
         trajectory = designed_flight(
