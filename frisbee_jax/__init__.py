@@ -87,6 +87,7 @@ _EXPORTS = {
     "resolve_outcome": "sensitivity",
     "sensitivity": "sensitivity",
     "STATUS_NAMES": "simulation",
+    "Status": "simulation",
     "Trajectory": "simulation",
     "output_times": "simulation",
     "simulate": "simulation",

@@ -152,7 +152,10 @@ class Coefficients(eqx.Module):
     def __check_init__(self):
         for name, allowed in OPTIONS.items():
             if getattr(self, name) not in allowed:
-                raise ValueError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"{name} must be one of {', '.join(map(repr, allowed))}, "
+                    f"got {getattr(self, name)!r}"
+                )
 
     @classmethod
     def zero(cls, dtype=None) -> "Coefficients":

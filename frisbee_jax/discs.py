@@ -27,6 +27,7 @@ import json
 import math
 from pathlib import Path
 
+from ._checks import Inputs, check_inputs
 from .aerodynamics import (
     ALL_COEFFICIENT_NAMES,
     COEFFICIENT_NAMES,
@@ -401,16 +402,11 @@ def coefficients_from_dict(data, where: str = "coefficients") -> Coefficients:
         if not _finite_number(data[name]):
             raise ValueError(f"{where}: {name} must be a finite number, got {_shown(data[name])}")
         values[name] = float(data[name])
-    options = {}
-    for name, choices in OPTIONS.items():
-        if name in data:
-            if data[name] not in choices:
-                raise ValueError(
-                    f"{where}: {name} must be one of {', '.join(map(repr, choices))}, "
-                    f"got {_shown(data[name])}"
-                )
-            options[name] = data[name]
-    return Coefficients(**values, **options)
+    options = {name: data[name] for name in OPTIONS if name in data}
+    try:
+        return Coefficients(**values, **options)  # which checks the options
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
 
 
 def load_coefficients(path: str | Path) -> Coefficients:
@@ -482,13 +478,13 @@ def _increasing(values: list[float], where: str) -> None:
 def _disc_from_dict(data, where: str) -> Disc:
     _keys(data, where, ("mass", "diameter", "I_axial", "I_diametral"), ("area",))
     v = {k: _number(data[k], f"{where}: {k}") for k in _DISC_KEYS if k in data}
-    bad = [k for k, x in v.items() if x <= 0]
-    if bad:
-        raise ValueError(f"{where}: {bad[0]} must be positive, got {v[bad[0]]:g}")
-    if v["I_axial"] > 2 * v["I_diametral"]:
-        raise ValueError(f"{where}: I_axial exceeds 2 I_diametral (no rigid body has that)")
     v.setdefault("area", math.pi * v["diameter"] ** 2 / 4)
-    return Disc(**v)
+    disc = Disc(**v)
+    try:
+        check_inputs(Inputs(disc=disc))  # the rules every disc meets
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
+    return disc
 
 
 def _roll_table_from_dict(data, where: str) -> RollTable:

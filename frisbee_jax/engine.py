@@ -38,15 +38,7 @@ from diffrax._term import WrapTerm  # private: to step exactly as diffeqsolve do
 from .dynamics import N_INTERNAL, vector_field
 from .outcomes import OUTCOME_NAMES, Outcomes, heading_turn, hermite_max, release_outcomes
 from .settings import SolveSettings
-from .simulation import (
-    DT_MIN,
-    INVALID_INPUT,
-    LANDED,
-    MAX_STEPS,
-    REACHED_T_END,
-    SOLVER_FAILED,
-    prepare,
-)
+from .simulation import Status, prepare
 
 __all__ = ["fly_block", "BlockResult"]
 
@@ -205,8 +197,8 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         done = active & (landed | ended_in_air | out_of_steps | failed)
         status = jnp.select(
             [landed, ended_in_air, failed, out_of_steps],
-            [LANDED, REACHED_T_END, DT_MIN, MAX_STEPS],
-            default=SOLVER_FAILED,
+            [Status.LANDED, Status.REACHED_T_END, Status.DT_MIN, Status.MAX_STEPS],
+            default=Status.SOLVER_FAILED,
         )
 
         def finish(lane, idx, ptr, out):
@@ -247,7 +239,7 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
     carry = (take(fresh, first), first, jnp.asarray(lanes, jnp.int32), out0, jnp.asarray(0))
     _, _, _, out, iterations = jax.lax.while_loop(cond, body, carry)
 
-    status = jnp.where(invalid, INVALID_INPUT, out["status"])
+    status = jnp.where(invalid, Status.INVALID_INPUT, out["status"])
     o = jax.vmap(release_outcomes)(
         out["z"][:, :2],
         out["t"],
@@ -258,7 +250,7 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         status,
     )
     # A throw that did not land has no outcomes: NaN, never a plausible number.
-    nan_unless_landed = lambda x: jnp.where(status == LANDED, x, jnp.nan)  # noqa: E731
+    nan_unless_landed = lambda x: jnp.where(status == Status.LANDED, x, jnp.nan)  # noqa: E731
     outcomes = Outcomes(
         **{name: nan_unless_landed(getattr(o, name)) for name in OUTCOME_NAMES}, status=status
     )

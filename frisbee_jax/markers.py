@@ -31,7 +31,7 @@ from jaxtyping import Array, ArrayLike, Float
 from .aerodynamics import Coefficients
 from .frames import R_NC, T_NB
 from .parameters import Disc, Environment
-from .simulation import LANDED, REACHED_T_END, simulate, status_name
+from .simulation import Status, simulate
 from .state import State
 
 __all__ = [
@@ -195,11 +195,11 @@ def synthesize(
         state0, coefficients, disc, environment, t_end=float(times[-1]), ts=times,
         ground=ground, rtol=rtol, atol=atol, max_steps=max_steps,
     )  # fmt: skip
-    status = int(traj.status)
-    if status not in (LANDED, REACHED_T_END):
+    status = Status(int(traj.status))
+    if status not in (Status.LANDED, Status.REACHED_T_END):
         raise ValueError(
             f"the flight could not be simulated to the end of the record: "
-            f"{status_name(status)} at t = {float(traj.t_final):.4g} s"
+            f"{status.label} at t = {float(traj.t_final):.4g} s"
         )
     ys = np.asarray(traj.ys)
     keep = np.all(np.isfinite(ys), axis=1)

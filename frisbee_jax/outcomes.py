@@ -32,19 +32,17 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
-from ._checks import check_inputs
+from ._checks import Inputs, check_inputs
 from .frames import T_NB
 from .parameters import Disc, Environment
 from .settings import ACCURATE
 from .simulation import (
-    LANDED,
-    REACHED_T_END,
+    Status,
     Trajectory,
     diffeqsolve,
     prepare,
     resolve_settings,
     solve_status,
-    status_name,
 )
 from .state import State
 
@@ -63,7 +61,7 @@ class Outcomes(eqx.Module):
     Attributes:
         t_land, x_land, y_land, range, max_height, lateral, heading_change,
         time_aloft: the outcomes [s, m, m, m, m, m, rad, s].
-        status: the solver status (index into ``STATUS_NAMES``).
+        status: the solver's :class:`~frisbee_jax.Status` code.
     """
 
     t_land: Float[Array, ""]
@@ -79,7 +77,7 @@ class Outcomes(eqx.Module):
     @property
     def landed(self) -> Bool[Array, ""]:
         """True where the disc reached the ground."""
-        return self.status == LANDED
+        return self.status == Status.LANDED
 
     @property
     def status_label(self) -> str:
@@ -92,9 +90,9 @@ class Outcomes(eqx.Module):
 
 
 def outcome_status_label(code) -> str:
-    """``"landed"``, ``"not_landed"`` (reached ``t_end`` in the air) or the failure name."""
-    code = int(code)
-    return "not_landed" if code == REACHED_T_END else status_name(code)
+    """``"landed"``, ``"not_landed"`` (reached ``t_end`` in the air) or the failure name:
+    the :attr:`Status.outcome_label` of a code."""
+    return Status(int(code)).outcome_label
 
 
 def _safe_norm(x, y):
@@ -279,6 +277,29 @@ def outcomes(
             its ``dt`` is not used).
         **overrides: fields of the settings to replace (``t_end``, ``rtol``, …).
     """
+    inputs, settings = outcome_inputs(
+        state0, coefficients, disc, environment, settings=settings, **overrides
+    )
+    root_tol = settings.root_tolerance(float(jnp.finfo(inputs.y0.dtype).eps))
+    y0, coefficients, disc, environment, t_end, _, _ = inputs
+    return _solve_outcomes(y0, coefficients, disc, environment, t_end, settings, root_tol)
+
+
+def outcome_inputs(
+    state0, coefficients, disc=None, environment=None, *, settings=None, **overrides
+):
+    """The inputs of :func:`outcomes` with their defaults, as arrays of the state's
+    float type, and its settings, after the input rules have been checked on every
+    concrete value.
+
+    Returns:
+        ``(inputs, settings)``: an :class:`~frisbee_jax._checks.Inputs` (ground on)
+        and the :class:`~frisbee_jax.SolveSettings`.
+
+    Raises:
+        ValueError: for a state that is not 12 long, bad settings, or a concrete
+            value that breaks an input rule.
+    """
     if hasattr(state0, "to_state"):
         state0 = state0.to_state()
     overrides.pop("dt", None)  # no output grid here
@@ -290,11 +311,9 @@ def outcomes(
     environment = Environment() if environment is None else environment
     dtype = y0.dtype if jnp.issubdtype(y0.dtype, jnp.floating) else jnp.result_type(float)
     y0 = jnp.asarray(y0, dtype)
-    coefficients, disc, environment = jax.tree.map(
-        lambda x: jnp.asarray(x, dtype), (coefficients, disc, environment)
+    coefficients, disc, environment, t_end = jax.tree.map(
+        lambda x: jnp.asarray(x, dtype), (coefficients, disc, environment, t_end)
     )
-    check_inputs(y0, coefficients, disc, environment, t_end, True)
-    root_tol = settings.root_tolerance(float(jnp.finfo(dtype).eps))
-    return _solve_outcomes(
-        y0, coefficients, disc, environment, jnp.asarray(t_end, dtype), settings, root_tol
-    )
+    inputs = Inputs(y0, coefficients, disc, environment, t_end, ground=True)
+    check_inputs(inputs)
+    return inputs, settings

@@ -18,10 +18,8 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
-from ._checks import check_inputs
 from .aerodynamics import Coefficients
-from .outcomes import OUTCOME_NAMES, outcome_status_label, outcomes
-from .parameters import Disc, Environment
+from .outcomes import OUTCOME_NAMES, outcome_inputs, outcome_status_label, outcomes
 from .simulation import LANDED
 from .state import STATE_NAMES, State
 from .tables import TableCoefficients
@@ -133,11 +131,7 @@ def sensitivity(
         state0 = state0.to_state()
     y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
     # The gradient traces its inputs, so validate the concrete values here first.
-    check_inputs(
-        y0, coefficients, Disc() if disc is None else disc,
-        Environment() if environment is None else environment,
-        settings.get("t_end", 30.0), ground=True,
-    )  # fmt: skip
+    outcome_inputs(y0, coefficients, disc, environment, **settings)
     names = coefficients.parameter_names  # ALL_COEFFICIENT_NAMES, or a table disc's
     c0 = jnp.stack([getattr(coefficients, n) for n in names]).astype(y0.dtype)
 

@@ -10,11 +10,13 @@ differentiable (diffrax differentiates through the root find).  Every attitude
 flies: zero spin, upside down, tumbling through θ = ±90°.
 
 Nothing here raises on a failed solve: the result carries a status code per
-throw (see :data:`STATUS_NAMES`), so a vmapped batch reports each throw.
-Python-side, concrete inputs are validated before tracing (``_checks.py``).
+throw (a :class:`Status`), so a vmapped batch reports each throw.
+Python-side, concrete inputs are validated before tracing, and traced ones get the
+status ``invalid_input``, both from the one table of rules in ``_checks.py``.
 The solver settings are one :class:`~frisbee_jax.SolveSettings` (``settings.py``).
 """
 
+import enum
 import math
 
 import diffrax
@@ -24,7 +26,7 @@ import jax.numpy as jnp
 import optimistix as optx
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
-from ._checks import check_inputs, check_output_times, invalid_input_mask
+from ._checks import Inputs, check_inputs, check_output_times, invalid_input_mask
 from .aerodynamics import Coefficients
 from .dynamics import Model, to_internal, to_paper, vector_field
 from .parameters import Disc, Environment
@@ -33,39 +35,68 @@ from .state import State
 from .tables import TableCoefficients
 from .wind import AbstractWind
 
-__all__ = ["simulate", "Trajectory", "STATUS_NAMES", "status_name", "output_times"]
+__all__ = ["simulate", "Trajectory", "Status", "STATUS_NAMES", "status_name", "output_times"]
 
-STATUS_NAMES: tuple[str, ...] = (
-    "reached_t_end",
-    "landed",
-    "max_steps_reached",
-    "dt_min_reached",
-    "solver_failed",
-    "invalid_input",
-)
-"""Meaning of :attr:`Trajectory.status`: index → name.  ``reached_t_end`` and
-``landed`` are successes; the others are failures."""
 
-REACHED_T_END, LANDED, MAX_STEPS, DT_MIN, SOLVER_FAILED, INVALID_INPUT = range(6)
+class Status(enum.IntEnum):
+    """How a solve ended: the value of :attr:`Trajectory.status` (an integer code,
+    usable as one inside ``jit``), with its :attr:`label` (the name in the CSV and
+    JSON outputs) and :attr:`message` (what it means, in a user's words).
+    ``REACHED_T_END`` and ``LANDED`` are successes; the others are failures."""
 
-STATUS_MESSAGES: dict[str, str] = {
-    "reached_t_end": "the disc was still in the air at t_end",
-    "landed": "the disc landed",
-    "max_steps_reached": (
+    def __new__(cls, code: int, label: str, message: str):
+        member = int.__new__(cls, code)
+        member._value_ = code
+        member.label = label
+        member.message = message
+        return member
+
+    REACHED_T_END = 0, "reached_t_end", "the disc was still in the air at t_end"
+    LANDED = 1, "landed", "the disc landed"
+    MAX_STEPS = (
+        2,
+        "max_steps_reached",
         "the solver used its whole step budget (max_steps) before the flight ended: "
         "the release is probably implausible (a very fast spin or speed); "
-        "otherwise raise max_steps or loosen rtol/atol"
-    ),
-    "dt_min_reached": "the step size fell below its minimum: the flight is too stiff to solve",
-    "solver_failed": "the solver failed (a non-finite value in the flight)",
-    "invalid_input": "the inputs cannot describe a flight (a non-finite or non-physical value)",
-}
-"""What each status means, in a user's words."""
+        "otherwise raise max_steps or loosen rtol/atol",
+    )
+    DT_MIN = (
+        3,
+        "dt_min_reached",
+        "the step size fell below its minimum: the flight is too stiff to solve",
+    )
+    SOLVER_FAILED = 4, "solver_failed", "the solver failed (a non-finite value in the flight)"
+    INVALID_INPUT = (
+        5,
+        "invalid_input",
+        "the inputs cannot describe a flight (a non-finite or non-physical value)",
+    )
+
+    @property
+    def outcome_label(self) -> str:
+        """The label of a throw's outcomes: ``"not_landed"`` for ``reached_t_end``
+        (still in the air at ``t_end``), else :attr:`label`."""
+        return "not_landed" if self is Status.REACHED_T_END else self.label
+
+    @classmethod
+    def from_label(cls, label: str) -> "Status":
+        """The status of a :attr:`label` or an :attr:`outcome_label`."""
+        for status in cls:
+            if label in (status.label, status.outcome_label):
+                return status
+        raise ValueError(f"unknown status {label!r}")
+
+
+# The members by name, as the modules that compare status arrays import them.
+REACHED_T_END, LANDED, MAX_STEPS, DT_MIN, SOLVER_FAILED, INVALID_INPUT = Status
+
+STATUS_NAMES: tuple[str, ...] = tuple(status.label for status in Status)
+"""The :attr:`Status.label` of each code, in code order."""
 
 
 def status_name(code) -> str:
-    """The name of a status code (a Python int or a concrete scalar array)."""
-    return STATUS_NAMES[int(code)]
+    """The label of a status code (a Python int or a concrete scalar array)."""
+    return Status(int(code)).label
 
 
 class Trajectory(eqx.Module):
@@ -80,7 +111,7 @@ class Trajectory(eqx.Module):
             time of a solver stop, or ``t_end``.
         y_final: the state at ``t_final``, shape (12,).
         landed: whether the disc reached the ground (z = 0).
-        status: index into :data:`STATUS_NAMES`.
+        status: the :class:`Status` code.
         n_steps: number of solver steps (attempted).
     """
 
@@ -95,7 +126,7 @@ class Trajectory(eqx.Module):
     @property
     def succeeded(self) -> Bool[Array, ""]:
         """True where the solve reached ``t_end`` or the ground."""
-        return (self.status == REACHED_T_END) | (self.status == LANDED)
+        return (self.status == Status.REACHED_T_END) | (self.status == Status.LANDED)
 
     @property
     def status_name(self) -> str:
@@ -118,7 +149,7 @@ class Trajectory(eqx.Module):
         t_final = float(self.t_final)
         keep = np.isfinite(ts) & (ts <= t_final)
         rows = np.column_stack([ts[keep], ys[keep]])
-        ended_early = int(self.status) != REACHED_T_END
+        ended_early = int(self.status) != Status.REACHED_T_END
         if ended_early and (rows.shape[0] == 0 or rows[-1, 0] < t_final):
             last = np.concatenate([[t_final], np.asarray(self.y_final)])
             rows = np.vstack([rows, last[None]])
@@ -143,14 +174,14 @@ def prepare(y0, coefficients, disc, environment, t_end, ground):
 
     Returns ``(invalid, z0, model, t_end)``.
     """
-    invalid = invalid_input_mask(y0, coefficients, disc, environment, t_end, ground)
+    invalid = invalid_input_mask(Inputs(y0, coefficients, disc, environment, t_end, ground=ground))
     placeholder = jnp.zeros_like(y0).at[2].set(1.0).at[3].set(1.0)
     y0 = jnp.where(invalid, placeholder, y0)
     safe = lambda x, ok: jnp.where(invalid, ok, x)  # noqa: E731
     disc = jax.tree.map(lambda x: safe(x, 1.0), disc)
     environment = jax.tree.map(lambda x: safe(x, 1.0), environment)
     coefficients = jax.tree.map(lambda x: safe(x, 0.0), coefficients)
-    t_end = jnp.where(jnp.isfinite(t_end) & (t_end > 0), t_end, 1.0)
+    t_end = jnp.where(invalid_input_mask(Inputs(t_end=t_end)), 1.0, t_end)
     branch = jnp.where(jnp.cos(y0[7]) >= 0, 1.0, -1.0).astype(y0.dtype)
     if isinstance(environment.wind, AbstractWind):  # constants of the wind, computed once
         environment = eqx.tree_at(lambda e: e.wind, environment, environment.wind.prepared())
@@ -169,8 +200,14 @@ def solve_status(invalid, sol, ground):
             res == diffrax.RESULTS.max_steps_reached,
             res == diffrax.RESULTS.dt_min_reached,
         ],
-        [INVALID_INPUT, LANDED, REACHED_T_END, MAX_STEPS, DT_MIN],
-        default=SOLVER_FAILED,
+        [
+            Status.INVALID_INPUT,
+            Status.LANDED,
+            Status.REACHED_T_END,
+            Status.MAX_STEPS,
+            Status.DT_MIN,
+        ],
+        default=Status.SOLVER_FAILED,
     )
     return status, landed
 
@@ -204,7 +241,7 @@ def _paper(t, z, model):
 @eqx.filter_jit
 def _solve(y0, coefficients, disc, environment, t_end, ts, ground, settings, root_tol):
     invalid, z0, model, t_end = prepare(y0, coefficients, disc, environment, t_end, ground)
-    invalid |= ~jnp.all(jnp.isfinite(ts))
+    invalid |= invalid_input_mask(Inputs(ts=ts))
     # The output times are kept inside [0, t_end] so that nothing inside the
     # solve can raise for a bad throw.
     ts = jnp.clip(jnp.where(jnp.isfinite(ts), ts, 0.0), 0.0, t_end)
@@ -260,8 +297,7 @@ def resolve_settings(settings: SolveSettings | None, default: SolveSettings, **o
     t_end = overrides.pop("t_end", None)
     if t_end is not None and not isinstance(t_end, jax.core.Tracer):
         t_end = float(t_end)
-        if not (math.isfinite(t_end) and t_end > 0):
-            raise ValueError(f"t_end = {t_end} s must be positive and finite")
+        check_inputs(Inputs(t_end=t_end))
         settings, t_end = settings.replace(t_end=t_end), None
     settings = settings.replace(**overrides)
     return settings, (settings.t_end if t_end is None else t_end)
@@ -324,7 +360,7 @@ def simulate(
     coefficients, disc, environment = jax.tree.map(
         lambda x: jnp.asarray(x, dtype), (coefficients, disc, environment)
     )
-    check_inputs(y0, coefficients, disc, environment, t_end, ground)
+    check_inputs(Inputs(y0, coefficients, disc, environment, t_end, ground=ground))
     if ts is None:
         if settings.dt is None:
             ts = jnp.zeros((0,), y0.dtype)

@@ -1,13 +1,18 @@
 """Bad input gets a clear error naming the value; edge cases stay finite."""
 
+import dataclasses
 import math
+import re
+import string
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import frisbee_jax as fj
+from frisbee_jax._checks import RULES, Inputs, check_inputs, invalid_input_mask, rule_error
 
 BFFL8 = fj.paper_flight("bffl8")
 Y0 = BFFL8.state0.to_array()
@@ -140,3 +145,97 @@ def test_traced_nonfinite_coefficient_does_not_burn_the_step_budget():
     traj = jax.jit(run)(jnp.nan)
     assert traj.status_name == "invalid_input"
     assert int(traj.n_steps) < 10  # a placeholder flight, not max_steps of NaNs
+
+
+# --- the rule table: one predicate, a concrete and a traced form -------------------
+
+LINEAR = dataclasses.replace(
+    C, spin_scale="none", spin_down="paper", drag_min="zero_alpha", damping_scale="none"
+)
+GOOD = Inputs(Y0, LINEAR, fj.Disc(), fj.Environment(), jnp.asarray(1.0), jnp.array([0.0, 0.5]),
+              ground=True)  # fmt: skip
+G0 = fj.Environment(gravity=0.0)
+
+# For each rule: inputs that break it (and no rule checked before it).
+BROKEN = {
+    "state_finite": GOOD._replace(y0=Y0.at[5].set(jnp.nan)),
+    "release_above_ground": GOOD._replace(y0=Y0.at[2].set(-0.5)),
+    "coefficient_finite": GOOD._replace(coefficients=dataclasses.replace(LINEAR, C_Nr=jnp.inf)),
+    "zero_lift_needs_lift_slope": GOOD._replace(
+        coefficients=dataclasses.replace(LINEAR, C_la=0.0, drag_min="zero_lift")
+    ),
+    "disc_positive": GOOD._replace(disc=fj.Disc(diameter=-0.2)),
+    "disc_inertia": GOOD._replace(disc=fj.Disc(I_axial=0.01)),
+    "air_density_positive": GOOD._replace(environment=fj.Environment(air_density=0.0)),
+    "gravity_non_negative": GOOD._replace(environment=fj.Environment(gravity=-9.8)),
+    "table_roll_needs_gravity": GOOD._replace(
+        coefficients=dataclasses.replace(fj.disc_preset("potts-crowther").coefficients, C_Rr=0.01),
+        environment=G0,
+    ),
+    "spin_scale_needs_gravity": GOOD._replace(coefficients=C, environment=G0),
+    "spin_down_needs_gravity": GOOD._replace(
+        coefficients=dataclasses.replace(LINEAR, spin_down="dynamic_pressure"), environment=G0
+    ),
+    "damping_needs_gravity": GOOD._replace(
+        coefficients=dataclasses.replace(LINEAR, damping_scale="sqrt(d/g)", C_Mq=-0.01),
+        environment=G0,
+    ),
+    "wind_finite": GOOD._replace(environment=fj.Environment(wind=fj.LogWind(ref_speed=jnp.nan))),
+    "t_end_positive": GOOD._replace(t_end=jnp.asarray(-1.0)),
+    "output_times_finite": GOOD._replace(ts=jnp.array([0.0, jnp.inf])),
+}
+
+
+def _pattern(template: str) -> str:
+    """A regex of the messages a rule's template gives: its text, any field values."""
+    parts = string.Formatter().parse(template)
+    return "".join(
+        re.escape(text) + (".+?" if field is not None else "") for text, field, *_ in parts
+    )
+
+
+def test_every_rule_has_a_breaking_case():
+    assert list(BROKEN) == [rule.name for rule in RULES]
+
+
+def test_good_inputs_break_no_rule():
+    check_inputs(GOOD)
+    assert not bool(eqx.filter_jit(invalid_input_mask)(GOOD))
+
+
+@pytest.mark.parametrize("rule", RULES, ids=lambda rule: rule.name)
+def test_concrete_and_traced_forms_of_a_rule_agree(rule):
+    inputs = BROKEN[rule.name]
+    with pytest.raises(ValueError) as info:
+        check_inputs(inputs)
+    assert re.fullmatch(_pattern(rule.message), str(info.value)), str(info.value)
+    # Traced (arrays are traced by filter_jit; the options and `ground` stay static).
+    assert bool(eqx.filter_jit(invalid_input_mask)(inputs))
+
+
+def test_rule_error_for_the_cli():
+    assert rule_error("release_above_ground", z=1.0) is None
+    assert rule_error("release_above_ground", z=0.0) == (
+        "initial z = 0 m is at or below the ground; release above z = 0"
+    )
+
+
+# --- the status enumeration --------------------------------------------------------
+
+
+def test_each_status_has_a_label_and_a_message():
+    assert [int(s) for s in fj.Status] == list(range(len(fj.Status)))
+    assert tuple(s.label for s in fj.Status) == fj.STATUS_NAMES  # the CSV/JSON names
+    for status in fj.Status:
+        assert status.label and status.message.strip() and "\n" not in status.message
+        assert fj.Status.from_label(status.label) is status
+        assert fj.Status.from_label(status.outcome_label) is status
+        assert fj.status_name(status) == status.label
+    assert fj.Status.REACHED_T_END.outcome_label == "not_landed"
+    with pytest.raises(ValueError, match="unknown status 'flying'"):
+        fj.Status.from_label("flying")
+
+
+def test_status_codes_are_integers_inside_jit():
+    pick = jax.jit(lambda ok: jnp.where(ok, fj.Status.LANDED, fj.Status.INVALID_INPUT))
+    assert int(pick(True)) == 1 and fj.Status(int(pick(False))) is fj.Status.INVALID_INPUT

@@ -173,15 +173,6 @@ def release(args) -> Release:
     return Release(state0, throw, flight_mode, flight_name, label)
 
 
-def check_release_above_ground(state0) -> None:
-    """The checks ``simulate`` makes on a concrete release with the ground on, for
-    commands whose solve is traced (a gradient), where they would only give the
-    status ``invalid_input``."""
-    z = float(state0[2])
-    if z <= 0:
-        raise CLIError(f"initial z = {z:.6g} m is at or below the ground; release above z = 0")
-
-
 def release_line(throw: Throw) -> str:
     values = throw.as_dict()
     main = THROW_FIELDS[:7]  # speed ... height; the others only when not at their default

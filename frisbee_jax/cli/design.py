@@ -275,11 +275,15 @@ def design_variables(args) -> tuple[tuple[str, ...], dict, dict]:
             raise CLIError(
                 f"argument --free: {name} has no default bounds; give --bounds {name}=LO:HI"
             )
-    height = fixed.get("height")
-    if height is not None and height <= 0:
-        raise CLIError(f"argument --fix: height {height:g} m is at or below the ground")
-    if "height" in bounds and bounds["height"][0] <= 0:
-        raise CLIError("argument --bounds: height must stay above the ground (LO > 0)")
+    from .._checks import rule_error  # the height is the release's z
+
+    lowest = {"--fix: height": fixed.get("height"), "--bounds: height LO": None}
+    if "height" in bounds:
+        lowest["--bounds: height LO"] = bounds["height"][0]
+    for what, z in lowest.items():
+        why = None if z is None else rule_error("release_above_ground", z=z)
+        if why is not None:
+            raise CLIError(f"argument {what}: {why}")
     return free, fixed, bounds
 
 

@@ -128,19 +128,11 @@ def _table(title, names, values, units, gradient, elasticity) -> list[str]:
 def run(args) -> int:
     from .. import sensitivity
     from ..io import json_safe, write_json
-    from ._resolve import (
-        aero,
-        check_release_above_ground,
-        environment,
-        release,
-        release_line,
-        wind_line,
-    )
+    from ._resolve import aero, environment, release, release_line, wind_line
 
     rel = release(args)
     model = aero(args, rel.flight_name, rel.flight_mode)
     env, environment_lines = environment(args)
-    check_release_above_ground(rel.state0)
     settings = dict(t_end=args.t_end, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps)
     inputs = (args.of, rel.state0, model.coefficients, model.disc, env)
     try:
@@ -191,9 +183,9 @@ def run(args) -> int:
             write_json(args.json, json_safe((rela or grad).as_json()))
         print(f"wrote        {args.json}")
     if grad.status != "landed":
-        from ..simulation import STATUS_MESSAGES
+        from ..simulation import Status
 
-        why = STATUS_MESSAGES["reached_t_end" if grad.status == "not_landed" else grad.status]
+        why = Status.from_label(grad.status).message
         print(f"{PROG}: solve failed: {grad.status}: {why}", file=sys.stderr)
         return 1
     return 0

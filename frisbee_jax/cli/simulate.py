@@ -159,7 +159,7 @@ def run(args) -> int:
             max_steps=args.max_steps,
         )
     except ValueError as e:
-        hint = " (--no-ground)" if ground and "ground" in str(e) else ""
+        hint = " or switch the ground off (--no-ground)" if ground and "ground" in str(e) else ""
         raise CLIError(f"{e}{hint}") from None
 
     header = f"{rel.label}; {model.label}; ground {'on' if ground else 'off'}; t_end {t_end:g} s"
@@ -178,11 +178,11 @@ def run(args) -> int:
     what = [rel.label] if rel.flight_mode else []
     title = "; ".join([*what, model.label, f"ground {'on' if ground else 'off'}"])
     _write_outputs(args, trajectory, title=f"{PROG} simulate: {title}", ground=ground, env=env)
-    if trajectory.status_name not in ("landed", "reached_t_end"):
-        from ..simulation import STATUS_MESSAGES
+    if not trajectory.succeeded:
+        from ..simulation import Status
 
-        name = trajectory.status_name
-        print(f"{PROG}: solve failed: {name}: {STATUS_MESSAGES[name]}", file=sys.stderr)
+        status = Status(int(trajectory.status))
+        print(f"{PROG}: solve failed: {status.label}: {status.message}", file=sys.stderr)
         return 1
     return 0
 

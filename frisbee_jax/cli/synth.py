@@ -184,7 +184,7 @@ def run(args) -> int:
             if bar is not None:
                 bar.set(1)
     except ValueError as e:
-        hint = " (--no-ground)" if ground and "ground" in str(e) else ""
+        hint = " or switch the ground off (--no-ground)" if ground and "ground" in str(e) else ""
         raise CLIError(f"{e}{hint}") from None
 
     n_kept = len(np.unique(data.times))
