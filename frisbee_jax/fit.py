@@ -69,6 +69,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
+from jaxtyping import Bool, Float
 
 from .aerodynamics import COEFFICIENT_NAMES, Coefficients
 from .io import json_safe
@@ -92,78 +93,128 @@ _COEFFICIENT_FLOOR = {
 _STATE_SCALE = np.array([1.0] * 9 + [10.0] * 3)
 
 
-@dataclasses.dataclass(frozen=True)
-class FitResult:
-    """The outcome of :func:`fit`.
+class FitResult(eqx.Module):
+    """The outcome of :func:`fit`: a pytree of arrays (the coefficients and the states
+    in the package's own Modules), the names, counts and status as static fields.
 
     Attributes:
-        coefficients: the fitted coefficients (free ones estimated, others as given).
-        free: names of the estimated coefficients.
-        values: ``{name: value}`` of the free coefficients.
-        std_errors: ``{name: standard error}`` of the free coefficients.
-        correlation: ``{name: {name: correlation}}`` of the free coefficients.
-        initial_states: per flight, ``{state name: value}`` at its first time.
-        initial_state_std_errors: per flight, ``{state name: standard error}``.
-        t0: per flight, the time [s] of the first sample (where the state applies).
-        rms_m: RMS residual over all flights [m].
-        rms_per_flight_m: RMS residual of each flight [m].
-        rms_start_m: RMS residual at the starting guess [m].
-        sigma_m: the noise estimate s = sqrt(SSR / (n − m)) [m].
-        n_residuals, n_parameters: n and m.
-        status: optimistix's result (``"successful"`` or its message).
-        lm_steps: Levenberg–Marquardt steps taken (accepted and rejected).
+        coefficients: the fitted coefficients, in the type of the start coefficients
+            (free ones estimated, others as given).
+        values: the estimates of the free coefficients, in the order of ``free``,
+            shape (n_free,) [each coefficient's own unit].
+        std_errors: their standard errors, shape (n_free,) [same units].
+        correlation: their correlation matrix, shape (n_free, n_free) [-] (NaN where
+            a standard error is zero).
+        initial_states: each flight's state at its first time, a
+            :class:`~frisbee_jax.State` whose fields have shape (n_flights,) [m, m/s,
+            rad, rad/s]; :meth:`initial_state` gives one flight's.
+        initial_state_std_errors: their standard errors, a State likewise.
+        t0: per flight, the time of the first sample (where the state applies) [s],
+            shape (n_flights,).
+        rms_m: RMS residual over all flights [m], a 0-d array.
+        rms_per_flight_m: RMS residual of each flight [m], shape (n_flights,).
+        rms_start_m: RMS residual at the starting guess [m], a 0-d array.
+        sigma_m: the noise estimate s = sqrt(SSR / (n − m)) [m], a 0-d array.
         simulation_ok: per flight, whether its simulation at the optimum succeeded
             (finite residuals; with the ground off a failure is an Euler-set
-            singularity or the step budget).
-        non_identifiable: directions in parameter space the data cannot resolve,
-            each ``{"relative_singular_value": s_i / s_max, "direction": {name:
-            component}}`` (components above 0.01 of a unit vector in scaled units).
-        residuals: per flight, simulated minus measured positions, shape (n_rows, 3),
-            in the row order of the flight's :class:`MarkerData`.
-        seconds: wall time [s].
+            singularity or the step budget), shape (n_flights,).
+        null_singular_values: the relative singular values s_i / s_max of the
+            directions in parameter space the data cannot resolve, shape (k,) [-].
+        null_directions: those directions, unit vectors in scaled units with
+            components in the order of ``unknowns``, shape (k, n_parameters);
+            :attr:`non_identifiable` lists them by name.
+        residuals: per flight, simulated minus measured positions [m], an array of
+            shape (n_rows, 3) in the row order of the flight's :class:`MarkerData`.
+        free: names of the estimated coefficients (static).
+        unknowns: names of all the unknowns, the free coefficients then
+            ``flight{k}.{state name}`` (static).
+        n_residuals, n_parameters: n and m (static).
+        status: optimistix's result, ``"successful"`` or its message (static).
+        lm_steps: Levenberg–Marquardt steps taken, accepted and rejected (static).
+        seconds: wall time [s] (static).
     """
 
     coefficients: Coefficients
-    free: tuple[str, ...]
-    values: dict
-    std_errors: dict
-    correlation: dict
-    initial_states: list
-    initial_state_std_errors: list
-    t0: list
-    rms_m: float
-    rms_per_flight_m: list
-    rms_start_m: float
-    sigma_m: float
-    n_residuals: int
-    n_parameters: int
-    status: str
-    lm_steps: int
-    simulation_ok: list
-    non_identifiable: list
-    residuals: list
-    seconds: float
+    values: Float[np.ndarray, " free"]
+    std_errors: Float[np.ndarray, " free"]
+    correlation: Float[np.ndarray, "free free"]
+    initial_states: State
+    initial_state_std_errors: State
+    t0: Float[np.ndarray, " flights"]
+    rms_m: Float[np.ndarray, ""]
+    rms_per_flight_m: Float[np.ndarray, " flights"]
+    rms_start_m: Float[np.ndarray, ""]
+    sigma_m: Float[np.ndarray, ""]
+    simulation_ok: Bool[np.ndarray, " flights"]
+    null_singular_values: Float[np.ndarray, " k"]
+    null_directions: Float[np.ndarray, "k unknowns"]
+    residuals: list[Float[np.ndarray, "rows 3"]]
+    free: tuple[str, ...] = eqx.field(static=True)
+    unknowns: tuple[str, ...] = eqx.field(static=True)
+    n_residuals: int = eqx.field(static=True)
+    n_parameters: int = eqx.field(static=True)
+    status: str = eqx.field(static=True)
+    lm_steps: int = eqx.field(static=True)
+    seconds: float = eqx.field(static=True)
+
+    def values_dict(self) -> dict[str, float]:
+        """``{name: estimate}`` of the free coefficients."""
+        return {n: float(v) for n, v in zip(self.free, self.values, strict=True)}
+
+    def std_errors_dict(self) -> dict[str, float]:
+        """``{name: standard error}`` of the free coefficients."""
+        return {n: float(s) for n, s in zip(self.free, self.std_errors, strict=True)}
+
+    def correlation_dict(self) -> dict[str, dict[str, float]]:
+        """``{name: {name: correlation}}`` of the free coefficients."""
+        return {
+            a: {b: float(self.correlation[i, j]) for j, b in enumerate(self.free)}
+            for i, a in enumerate(self.free)
+        }
+
+    def initial_state(self, k: int) -> State:
+        """Flight ``k``'s fitted :class:`~frisbee_jax.State` at its first time ``t0[k]``."""
+        return jax.tree.map(lambda x: x[k], self.initial_states)
+
+    @property
+    def non_identifiable(self) -> list[dict]:
+        """The directions the data cannot resolve, each ``{"relative_singular_value":
+        s_i / s_max, "direction": {name: component}}`` (the components above 0.01 of
+        the unit vector in scaled units)."""
+        return [
+            {
+                "relative_singular_value": float(rel),
+                "direction": {
+                    self.unknowns[i]: float(v[i]) for i in np.flatnonzero(np.abs(v) > 0.01)
+                },
+            }
+            for rel, v in zip(self.null_singular_values, self.null_directions, strict=True)
+        ]
 
     def as_json(self) -> dict:
         """A JSON-ready summary (non-finite numbers as ``None``)."""
+        n_flights = len(self.t0)
         return json_safe(
             {
-                "coefficients": self.values,
-                "std_errors": self.std_errors,
+                "coefficients": self.values_dict(),
+                "std_errors": self.std_errors_dict(),
                 "all_coefficients": {**self.coefficients.as_dict(), **self.coefficients.options()},
-                "initial_states": self.initial_states,
-                "initial_state_std_errors": self.initial_state_std_errors,
-                "t0": self.t0,
-                "rms_m": self.rms_m,
-                "rms_per_flight_m": self.rms_per_flight_m,
-                "rms_start_m": self.rms_start_m,
-                "sigma_m": self.sigma_m,
+                "initial_states": [self.initial_state(k).as_dict() for k in range(n_flights)],
+                "initial_state_std_errors": [
+                    jax.tree.map(lambda x, k=k: x[k], self.initial_state_std_errors).as_dict()
+                    for k in range(n_flights)
+                ],
+                "t0": [float(t) for t in self.t0],
+                "rms_m": float(self.rms_m),
+                "rms_per_flight_m": [float(r) for r in self.rms_per_flight_m],
+                "rms_start_m": float(self.rms_start_m),
+                "sigma_m": float(self.sigma_m),
                 "n_residuals": self.n_residuals,
                 "n_parameters": self.n_parameters,
                 "status": self.status,
                 "lm_steps": self.lm_steps,
-                "simulation_ok": self.simulation_ok,
-                "correlation": self.correlation,
+                "simulation_ok": [bool(ok) for ok in self.simulation_ok],
+                "correlation": self.correlation_dict(),
                 "non_identifiable": self.non_identifiable,
                 "seconds": self.seconds,
             }
@@ -526,37 +577,28 @@ def _statistics(
     per_flight_n = weight.sum(axis=1) * 3
     return FitResult(
         coefficients=coefficients,
+        values=pc,
+        std_errors=std[:n_c],
+        correlation=corr,
+        initial_states=State.from_array(ps),
+        initial_state_std_errors=State.from_array(std[n_c:].reshape(n_f, 12)),
+        t0=np.array([float(t) for t in problem.t0s]),
+        rms_m=np.asarray(math.sqrt(ssr / n_res)),
+        rms_per_flight_m=np.array(
+            [math.sqrt(float(a) / b) for a, b in zip(per_flight_ss, per_flight_n, strict=True)]
+        ),
+        rms_start_m=np.asarray(math.sqrt(solution.start_ss / n_res)),
+        sigma_m=np.asarray(math.sqrt(s2)),
+        simulation_ok=np.array([bool(np.all(np.isfinite(r[k]))) for k in range(n_f)]),
+        null_singular_values=np.array([rel for rel, _ in null], dtype=float),
+        null_directions=np.array([v for _, v in null], dtype=float).reshape(-1, n_par),
+        residuals=[r[k, : problem.n_rows[k]] for k in range(n_f)],
         free=free,
-        values={n: float(v) for n, v in zip(free, pc, strict=True)},
-        std_errors={n: float(s) for n, s in zip(free, std[:n_c], strict=True)},
-        correlation={
-            a: {b: float(corr[i, j]) for j, b in enumerate(free)} for i, a in enumerate(free)
-        },
-        initial_states=[dict(zip(STATE_NAMES, map(float, y), strict=True)) for y in ps],
-        initial_state_std_errors=[
-            dict(zip(STATE_NAMES, map(float, std[n_c + 12 * k : n_c + 12 * (k + 1)]), strict=True))
-            for k in range(n_f)
-        ],
-        t0=[float(t) for t in problem.t0s],
-        rms_m=math.sqrt(ssr / n_res),
-        rms_per_flight_m=[
-            math.sqrt(float(a) / b) for a, b in zip(per_flight_ss, per_flight_n, strict=True)
-        ],
-        rms_start_m=math.sqrt(solution.start_ss / n_res),
-        sigma_m=math.sqrt(s2),
+        unknowns=tuple(names),
         n_residuals=n_res,
         n_parameters=n_par,
         status=solution.status,
         lm_steps=solution.steps,
-        simulation_ok=[bool(np.all(np.isfinite(r[k]))) for k in range(n_f)],
-        non_identifiable=[
-            {
-                "relative_singular_value": rel,
-                "direction": {names[i]: float(v[i]) for i in np.flatnonzero(np.abs(v) > 0.01)},
-            }
-            for rel, v in null
-        ],
-        residuals=[r[k, : problem.n_rows[k]] for k in range(n_f)],
         seconds=time.perf_counter() - start_time,
     )
 

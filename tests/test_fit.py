@@ -5,10 +5,12 @@ Every fit here has one flight of 61 samples (bffl8's first 0.5 s at 120 Hz) or
 three such flights, so the suite compiles the solve twice.
 """
 
+import dataclasses
 import json
 import math
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -68,15 +70,15 @@ def test_noise_free_recovery():
     assert res.rms_m < 1e-9
     for name in FREE:
         truth = float(getattr(TRUTH, name))
-        assert abs(res.values[name] / truth - 1) < 1e-8, name
-    y = np.array([res.initial_states[0][n] for n in fj.STATE_NAMES])
+        assert abs(res.values_dict()[name] / truth - 1) < 1e-8, name
+    y = np.array(res.initial_state(0).to_array())
     y[8] = (y[8] - a[8] + math.pi) % (2 * math.pi) + a[8] - math.pi  # γ modulo 2π
     np.testing.assert_allclose(y, a, rtol=0, atol=1e-8)
     # Fixed coefficients stay exactly as given.
     for name in fj.ALL_COEFFICIENT_NAMES:
         if name not in FREE:
             assert float(getattr(res.coefficients, name)) == float(getattr(START, name))
-    assert res.simulation_ok == [True] and res.non_identifiable == []
+    assert res.simulation_ok.tolist() == [True] and res.non_identifiable == []
 
 
 def test_noisy_fit_is_consistent_with_its_errors(single):
@@ -87,18 +89,19 @@ def test_noisy_fit_is_consistent_with_its_errors(single):
     assert abs(res.rms_m / SIGMA - 1) < 0.2
     assert abs(res.sigma_m / SIGMA - 1) < 0.2
     assert abs(res.rms_per_flight_m[0] - res.rms_m) < 1e-15
+    values, errors = res.values_dict(), res.std_errors_dict()
     for name in FREE:
-        err = res.values[name] - float(getattr(TRUTH, name))
+        err = values[name] - float(getattr(TRUTH, name))
         # Within 3 standard errors (the seed is fixed; observed at most 1.7).
-        assert abs(err) < 3 * res.std_errors[name], (name, err, res.std_errors[name])
-        assert 0 < res.std_errors[name] < 0.2 * abs(float(getattr(TRUTH, name)))
-    corr = np.array([[res.correlation[a][b] for b in FREE] for a in FREE])
+        assert abs(err) < 3 * errors[name], (name, err, errors[name])
+        assert 0 < errors[name] < 0.2 * abs(float(getattr(TRUTH, name)))
+    corr = np.array([[res.correlation_dict()[a][b] for b in FREE] for a in FREE])
     np.testing.assert_allclose(corr, corr.T, atol=1e-12)
     np.testing.assert_allclose(np.diag(corr), 1.0, atol=1e-12)
     assert np.all(np.abs(corr) <= 1 + 1e-12)
     # C_lo and C_lα both act through lift, α changes little over 0.5 s: strongly
     # anti-correlated (observed −0.96).
-    assert res.correlation["C_lo"]["C_la"] < -0.8
+    assert res.correlation_dict()["C_lo"]["C_la"] < -0.8
 
 
 def test_progress_and_json(single):
@@ -115,6 +118,43 @@ def test_progress_and_json(single):
     assert set(out["initial_states"][0]) == set(fj.STATE_NAMES)
     assert out["status"] == "successful"
     assert set(out["correlation"]) == set(FREE)
+
+
+def test_the_result_is_a_module_of_arrays(single):
+    """A FitResult is an equinox Module: the fitted coefficients, arrays of the
+    estimates, errors and correlations (free names static), batched States of the
+    initial states; it passes through jax.tree.map and as_json() keeps its layout."""
+    res, _ = single
+    assert isinstance(res, eqx.Module) and isinstance(res.coefficients, fj.Coefficients)
+    assert isinstance(res.initial_states, fj.State) and res.free == FREE
+    leaves = jax.tree.leaves(res)
+    assert all(isinstance(x, np.ndarray | jax.Array) for x in leaves)
+    assert res.values.shape == res.std_errors.shape == (len(FREE),)
+    assert res.correlation.shape == (len(FREE), len(FREE))
+    assert res.initial_states.x.shape == res.t0.shape == res.rms_per_flight_m.shape == (1,)
+    assert res.null_directions.shape == (0, res.n_parameters) and res.non_identifiable == []
+    assert res.unknowns[: len(FREE)] == FREE and res.unknowns[-1] == "flight0.gamma_dot"
+    assert jax.tree.map(lambda x: x, res).as_json() == res.as_json()
+    out = res.as_json()
+    assert list(out) == [
+        "coefficients", "std_errors", "all_coefficients", "initial_states",
+        "initial_state_std_errors", "t0", "rms_m", "rms_per_flight_m", "rms_start_m", "sigma_m",
+        "n_residuals", "n_parameters", "status", "lm_steps", "simulation_ok", "correlation",
+        "non_identifiable", "seconds",
+    ]  # fmt: skip
+    assert out["coefficients"] == res.values_dict() and list(out["coefficients"]) == list(FREE)
+    assert out["std_errors"]["C_lo"] == float(res.std_errors[0])
+    assert out["correlation"] == res.correlation_dict()
+    assert out["initial_states"] == [res.initial_state(0).as_dict()]
+    assert out["rms_m"] == float(res.rms_m) and out["simulation_ok"] == [True]
+    # A non-identifiable direction, from the arrays: its components above 0.01 by name.
+    v = np.zeros(res.n_parameters)
+    v[[0, 1, 7]] = (0.8, -0.6, 0.005)
+    weak = dataclasses.replace(res, null_singular_values=np.array([1e-12]),
+                               null_directions=v[None])  # fmt: skip
+    assert weak.non_identifiable == [
+        {"relative_singular_value": 1e-12, "direction": {"C_lo": 0.8, "C_la": -0.6}}
+    ]
 
 
 def test_many_flights_share_coefficients_and_shrink_errors(single):
@@ -137,14 +177,15 @@ def test_many_flights_share_coefficients_and_shrink_errors(single):
         assert abs(res.rms_per_flight_m[k] / SIGMA - 1) < 0.2  # as in the single fit
     for name in FREE:
         truth = float(getattr(TRUTH, name))
-        assert abs(res.values[name] - truth) < 3 * res.std_errors[name], name
+        assert abs(res.values_dict()[name] - truth) < 3 * res.std_errors_dict()[name], name
         # Three flights carry about three times the information: the errors shrink
         # (observed factors 0.49–0.65; 1/√3 = 0.58 for equal flights).
-        assert res.std_errors[name] < 0.85 * one.std_errors[name], name
+        assert res.std_errors_dict()[name] < 0.85 * one.std_errors_dict()[name], name
     # Flight a's initial state is fitted as well from one flight as from three.
     for s in ("x", "u", "theta", "gamma_dot"):
-        sd = one.initial_state_std_errors[0][s]
-        assert abs(res.initial_states[0][s] - one.initial_states[0][s]) < 3 * sd, s
+        sd = float(getattr(one.initial_state_std_errors, s)[0])
+        fitted = float(getattr(res.initial_states, s)[0])
+        assert abs(fitted - float(getattr(one.initial_states, s)[0])) < 3 * sd, s
 
 
 def test_initial_state_estimate():

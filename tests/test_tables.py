@@ -392,7 +392,7 @@ def test_fit_recovers_a_table_scale_and_a_rate_term():
     res = fj.fit(data, DEFAULT_MARKERS, PC.coefficients, free=("C_L_scale", "C_Mq"),
                  disc=PC.disc, progress=False)  # fmt: skip
     assert res.status == "successful" and res.rms_m < 1e-8
-    assert abs(res.values["C_L_scale"] / 1.05 - 1) < 1e-6
-    assert abs(res.values["C_Mq"] / -0.02 - 1) < 1e-4
+    assert abs(res.values_dict()["C_L_scale"] / 1.05 - 1) < 1e-6
+    assert abs(res.values_dict()["C_Mq"] / -0.02 - 1) < 1e-4
     with pytest.raises(ValueError, match="unknown coefficient.*C_lo.*expected C_L_scale"):
         fj.fit(data, DEFAULT_MARKERS, PC.coefficients, free=("C_lo",), disc=PC.disc)

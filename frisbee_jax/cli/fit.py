@@ -190,8 +190,9 @@ def _table(result, start, paths, truth=None) -> list[str]:
     """The summary table; ``truth``: the recorded values of synthetic data."""
     head = f"{'coefficient':<12}{'start':>14}{'fitted':>14}{'std error':>13}{'rel. error':>12}"
     lines = [head + (f"{'recorded':>14}{'fit error':>11}" if truth else "")]
+    values, errors = result.values_dict(), result.std_errors_dict()
     for name in result.free:
-        value, err = result.values[name], result.std_errors[name]
+        value, err = values[name], errors[name]
         rel = f"{abs(err / value):12.2%}" if value != 0 and math.isfinite(err) else f"{'-':>12}"
         line = f"{name:<12}{float(getattr(start, name)):>14.6g}{value:>14.6g} ± {err:<10.3g}{rel}"
         if truth:
@@ -202,10 +203,11 @@ def _table(result, start, paths, truth=None) -> list[str]:
     width = max(len(str(p)) for p in paths)
     for k, (path, rms) in enumerate(zip(paths, result.rms_per_flight_m, strict=True)):
         ok = "" if result.simulation_ok[k] else "  (simulation failed)"
-        lines.append(f"flight {k:<3} {str(path):<{width}}  RMS {rms:.4g} m{ok}")
+        lines.append(f"flight {k:<3} {str(path):<{width}}  RMS {float(rms):.4g} m{ok}")
+    rms, start_rms, sigma = float(result.rms_m), float(result.rms_start_m), float(result.sigma_m)
     lines += [
-        f"overall      RMS {result.rms_m:.4g} m (start {result.rms_start_m:.4g} m; noise "
-        f"estimate {result.sigma_m:.4g} m) from {result.n_residuals} residuals, "
+        f"overall      RMS {rms:.4g} m (start {start_rms:.4g} m; noise "
+        f"estimate {sigma:.4g} m) from {result.n_residuals} residuals, "
         f"{result.n_parameters} unknowns",
         f"status       {result.status} after {result.lm_steps} LM steps ({result.seconds:.1f} s)",
     ]
