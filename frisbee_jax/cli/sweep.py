@@ -294,9 +294,9 @@ def run(args) -> int:
     import jax
     import numpy as np
 
-    from .. import STATUS_NAMES, save_figure, sweep
+    from .. import Status, save_figure, sweep
     from .._resumable import ChunkedTable
-    from ..outcomes import Outcomes, outcome_status_label
+    from ..outcomes import Outcomes
     from ..plot import plot_sweep
     from ._resolve import aero, environment
 
@@ -377,7 +377,6 @@ def run(args) -> int:
 
     # Every throw, the kept ones of an interrupted run first, for the summary and figure.
     labels = kept_labels + result.labels
-    codes = {outcome_status_label(i): i for i in range(len(STATUS_NAMES))}
     result = dataclasses.replace(
         result,
         outcomes=Outcomes(
@@ -385,7 +384,7 @@ def run(args) -> int:
                 name: np.concatenate([kept_outcomes[name], getattr(result.outcomes, name)])
                 for name in OUTPUT_COLUMNS
             },
-            status=np.array([codes[label] for label in labels], dtype=np.int32),
+            status=np.array([Status.from_label(label) for label in labels], dtype=np.int32),
         ),
         n_steps=np.concatenate([np.zeros(table.resumed, np.int32), result.n_steps]),
     )
