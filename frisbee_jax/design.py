@@ -486,7 +486,10 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
         (loss, status), grad = value_and_grad(z, model)
         ok = alive & (status == LANDED) & jnp.isfinite(loss) & jnp.all(jnp.isfinite(grad))
         grad = jnp.where(ok, grad, 0.0)
-        updates, new_state = optimizer.update(grad, opt_state, z)
+        # optax's Adam raises its betas to the int32 step count (``b1 ** count``), a
+        # promotion that JAX's strict mode refuses: the optimizer runs under standard.
+        with jax.numpy_dtype_promotion("standard"):
+            updates, new_state = optimizer.update(grad, opt_state, z)
         new_z = jnp.where(ok, optax.apply_updates(z, updates), z)
         new_state = jax.tree.map(lambda a, b: jnp.where(ok, a, b), new_state, opt_state)
         better = ok & (loss < best_loss)

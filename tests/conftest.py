@@ -1,5 +1,5 @@
-"""Test configuration: float64 for the whole suite (physics and gradient checks), and
-one persistent compilation cache shared by every process of a run.
+"""Test configuration: float64 for the whole suite (physics and gradient checks), strict
+dtype promotion, and one persistent compilation cache shared by every process of a run.
 
 The suite compiles the same solves in several processes: the two pytest-xdist
 workers, each notebook's kernel and the command-line subprocesses.  JAX's
@@ -27,4 +27,9 @@ os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.2")
 
 import jax  # noqa: E402  (after the environment above: JAX reads it on import)
 
-jax.config.update("jax_enable_x64", True)
+# FRISBEE_TEST_X64=0 runs the suite in JAX's default float32 (meant for a core subset:
+# tests that compare against float64 references at tight tolerances will fail).
+X64 = os.environ.get("FRISBEE_TEST_X64", "1") != "0"
+jax.config.update("jax_enable_x64", X64)
+# No implicit promotions between array dtypes in the library (Python scalars stay weak).
+jax.config.update("jax_numpy_dtype_promotion", "strict")
