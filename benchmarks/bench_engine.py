@@ -187,11 +187,11 @@ def part2_3(n):
     settings32 = fj.SolveSettings(rtol=TOL, atol=TOL, t_end=T_END)
     rows["tsit5 float32"] = _sweep(t32_throws, c32, d32, settings=settings32, devices=device)
     print(f"   {load_line()}")
-    ref_range = reference.outcomes["range"]
+    ref_range = reference.outcomes.range
     base = rows["tsit5"][0]
     print("   | run | s | throws/s | speed-up | mean steps | lane efficiency | max |range - ref| |")
     for name, (t, r) in rows.items():
-        err = np.nanmax(np.abs(r.outcomes["range"].astype(float) - ref_range))
+        err = np.nanmax(np.abs(r.outcomes.range.astype(float) - ref_range))
         print(f"   | {name} | {t:.2f} | {n / t:.0f} | {base / t:.2f}x | {r.n_steps.mean():.0f} "
               f"| {r.lane_efficiency:.3f} | {err:.1e} m |")  # fmt: skip
     t, r = rows["tsit5"]
@@ -217,7 +217,7 @@ fj.sweep(throws, c, d, progress=False, t_end={t_end})
 start = time.perf_counter()
 r = fj.sweep(throws, c, d, progress=False, t_end={t_end})
 print(json.dumps({{"s": time.perf_counter() - start, "devices": r.n_devices,
-                   "sum": float(sum(r.outcomes["range"]))}}))
+                   "sum": float(sum(r.outcomes.range))}}))
 """
 
 
