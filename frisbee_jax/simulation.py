@@ -23,6 +23,7 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optimistix as optx
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
@@ -31,7 +32,7 @@ from .aerodynamics import Coefficients
 from .dynamics import Model, to_internal, to_paper, vector_field
 from .parameters import Disc, Environment
 from .settings import ACCURATE, SolveSettings
-from .state import State
+from .state import ITHETA, IU, IZ, State
 from .tables import TableCoefficients
 from .wind import AbstractWind
 
@@ -175,14 +176,14 @@ def prepare(y0, coefficients, disc, environment, t_end, ground):
     Returns ``(invalid, z0, model, t_end)``.
     """
     invalid = invalid_input_mask(Inputs(y0, coefficients, disc, environment, t_end, ground=ground))
-    placeholder = jnp.zeros_like(y0).at[2].set(1.0).at[3].set(1.0)
+    placeholder = jnp.zeros_like(y0).at[IZ].set(1.0).at[IU].set(1.0)
     y0 = jnp.where(invalid, placeholder, y0)
     safe = lambda x, ok: jnp.where(invalid, ok, x)  # noqa: E731
     disc = jax.tree.map(lambda x: safe(x, 1.0), disc)
     environment = jax.tree.map(lambda x: safe(x, 1.0), environment)
     coefficients = jax.tree.map(lambda x: safe(x, 0.0), coefficients)
     t_end = jnp.where(invalid_input_mask(Inputs(t_end=t_end)), 1.0, t_end)
-    branch = jnp.where(jnp.cos(y0[7]) >= 0, 1.0, -1.0).astype(y0.dtype)
+    branch = jnp.where(jnp.cos(y0[ITHETA]) >= 0, 1.0, -1.0).astype(y0.dtype)
     if isinstance(environment.wind, AbstractWind):  # constants of the wind, computed once
         environment = eqx.tree_at(lambda e: e.wind, environment, environment.wind.prepared())
     return invalid, to_internal(y0), Model(coefficients, disc, environment, branch), t_end
@@ -281,8 +282,9 @@ def _as_vector(state0) -> Float[Array, "12"]:
 def output_times(t_end: float, dt: float) -> Float[Array, " n"]:
     """The regular output grid ``0, dt, 2 dt, …`` up to and including ``t_end`` [s]."""
     n = math.floor(t_end / dt * (1 + 1e-12)) + 1
-    # Clipped so that round-off in n * dt never puts a point past t_end.
-    return jnp.minimum(jnp.arange(n) * jnp.asarray(dt), t_end)
+    # Clipped so that round-off in n * dt never puts a point past t_end.  In NumPy:
+    # concrete numbers, and no small programs compiled for them.
+    return jnp.asarray(np.minimum(np.arange(n) * float(dt), t_end), jnp.result_type(float))
 
 
 def resolve_settings(settings: SolveSettings | None, default: SolveSettings, **overrides):

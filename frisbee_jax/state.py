@@ -11,6 +11,7 @@ The state vector ``y`` is ordered as the paper's Table 3::
 """
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 from jaxtyping import Array, ArrayLike, Float
 
@@ -22,6 +23,14 @@ STATE_NAMES: tuple[str, ...] = (
     "x", "y", "z", "u", "v", "w", "phi", "theta", "gamma", "phi_dot", "theta_dot", "gamma_dot",
 )  # fmt: skip
 """Names of the 12 state components, in the order of the state vector."""
+
+# Named positions in a state vector (``y[..., IZ]``, ``y[..., VELOCITY]``) for code that
+# works on raw arrays instead of a State (traced solves: plain static indices, free).
+IX, IY, IZ, IU, IV, IW, IPHI, ITHETA, IGAMMA, IPHI_DOT, ITHETA_DOT, IGAMMA_DOT = range(12)
+POSITION = slice(IX, IZ + 1)  # x, y, z in N
+VELOCITY = slice(IU, IW + 1)  # u, v, w in B
+ANGLES = slice(IPHI, IGAMMA + 1)  # φ, θ, γ
+RATES = slice(IPHI_DOT, IGAMMA_DOT + 1)  # φ', θ', γ'
 
 
 class State(eqx.Module):
@@ -57,8 +66,13 @@ class State(eqx.Module):
 
     def to_array(self) -> Float[Array, "12"]:
         """The state vector, ordered as :data:`STATE_NAMES`."""
-        return jnp.stack([getattr(self, n) for n in STATE_NAMES], axis=-1)
+        return _to_array(self)
 
     def as_dict(self) -> dict[str, float]:
         """The state as ``{name: float}`` (unbatched, concrete values only)."""
         return {n: float(getattr(self, n)) for n in STATE_NAMES}
+
+
+# One small compiled program on concrete values instead of eager operations (each a
+# program of its own); inlined under a trace.
+_to_array = jax.jit(lambda state: jnp.stack([getattr(state, n) for n in STATE_NAMES], axis=-1))

@@ -119,6 +119,9 @@ class Throw(eqx.Module):
 
     def to_state(self) -> State:
         """The exact 12-state of this release."""
+        return _to_state(self)
+
+    def _to_state(self) -> State:
         e_v, e_r, e_u = self._velocity_frame()
         cn, sn = jnp.cos(self.nose), jnp.sin(self.nose)
         b3 = -sn * e_v + cn * (jnp.cos(self.roll) * e_u + jnp.sin(self.roll) * e_r)
@@ -137,6 +140,10 @@ class Throw(eqx.Module):
 
         The velocity must not be vertical (the heading and roll are then undefined).
         """
+        return _from_state(cls, state)
+
+    @classmethod
+    def _from_state(cls, state: State) -> "Throw":
         T = T_NB(state.phi, state.theta)
         v_N = T @ jnp.stack([state.u, state.v, state.w])
         b3 = T[:, 2]
@@ -157,3 +164,11 @@ class Throw(eqx.Module):
     def as_dict(self) -> dict[str, float]:
         """The fields as ``{name: float}`` (concrete values only)."""
         return {n: float(getattr(self, n)) for n in THROW_FIELDS}
+
+
+# The conversions as compiled programs: called on concrete values (the command line,
+# a user's script) each is one small compilation, not one per primitive (eager JAX
+# compiles every operation of a new shape on its own: some thirty programs here);
+# under a trace they are inlined as nested calls.
+_to_state = jax.jit(Throw._to_state)
+_from_state = jax.jit(lambda cls, state: cls._from_state(state), static_argnums=0)

@@ -93,17 +93,19 @@ def add(subparsers) -> None:
 
 
 def _omega3(y) -> float:
-    # The spin rate about the disc axis, phi' sin(theta) + gamma' (the Throw's spin).
+    # The spin rate about the disc axis, phi' sin(theta) + gamma' (the Throw's spin),
+    # in NumPy: a few numbers, not worth compiling programs for.
     import numpy as np
 
-    from .. import State, Throw
-
-    return float(Throw.from_state(State.from_array(np.asarray(y, float))).spin)
+    s = dict(zip(STATE_NAMES, np.asarray(y, float).tolist(), strict=True))
+    return s["phi_dot"] * math.sin(s["theta"]) + s["gamma_dot"]
 
 
 def _summary_lines(trajectory, state0, header: str) -> list[str]:
-    y0 = [float(v) for v in state0]
-    yf = [float(v) for v in trajectory.y_final]
+    import numpy as np
+
+    y0 = [float(v) for v in np.asarray(state0)]
+    yf = [float(v) for v in np.asarray(trajectory.y_final)]
     s0, sf = dict(zip(STATE_NAMES, y0, strict=True)), dict(zip(STATE_NAMES, yf, strict=True))
     lines = [
         header,
