@@ -8,8 +8,9 @@ lives in bounds [lo, hi] through the smooth reparametrisation
 so the optimiser works on unconstrained z and a bound is approached smoothly,
 never by clipping a gradient to zero.  Fixed fields keep their values exactly.
 
-:func:`design_throw` runs several random starts at once (``jax.vmap`` of one
-jitted optax update step), each start minimising ``objective.loss``.  A start
+:func:`design_throw` runs several random starts in one jitted optax update step
+(their flights solved one after another with ``lax.map``, the optimiser's update
+vmapped), each start minimising ``objective.loss``.  A start
 whose flight fails (did not land, hit a solver limit, or produced a non-finite
 loss or gradient) is frozen at its last valid point and marked: the point that
 failed is never reported; the best landed point it reached before may be.
@@ -246,7 +247,7 @@ def design_throw(
         fixed: ``{field: value}`` held fixed; other non-free fields take the
             :class:`~frisbee_jax.Throw` defaults.
         bounds: ``{field: (lo, hi)}`` overriding :data:`DEFAULT_BOUNDS`.
-        starts: number of random starts optimised together (vmap).
+        starts: number of random starts optimised together (one compiled step).
         steps: step budget.
         optimizer: any optax gradient transformation; default Adam (b2 = 0.9) with
             a cosine decay of ``learning_rate`` (in the unconstrained z) to 5 % of it
@@ -478,12 +479,11 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     else:
         value_and_grad = jax.value_and_grad(loss_fn, has_aux=True)
 
-    def step(z, opt_state, best_loss, best_z, alive, lr, model):
+    def update(z, opt_state, best_loss, best_z, alive, lr, loss, status, grad):
         if default_optimizer:
             opt_state = opt_state._replace(
                 hyperparams={**opt_state.hyperparams, "learning_rate": lr}
             )
-        (loss, status), grad = value_and_grad(z, model)
         ok = alive & (status == LANDED) & jnp.isfinite(loss) & jnp.all(jnp.isfinite(grad))
         grad = jnp.where(ok, grad, 0.0)
         # optax's Adam raises its betas to the int32 step count (``b1 ** count``), a
@@ -510,9 +510,22 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
         value = jnp.where(ok, objective.value(traj, y0), jnp.nan)
         return jnp.where(ok, loss, jnp.inf), value, traj
 
-    run_step = jax.jit(jax.vmap(step, in_axes=(0, 0, 0, 0, 0, None, None)))
-    run_eval = jax.jit(jax.vmap(evaluate, in_axes=(0, None)))
-    return run_step, run_eval
+    # The starts' flights are solved one after another (lax.map), not vmapped: a
+    # vmapped solve runs every start to the step count of its slowest, and the
+    # starts of a design differ by up to 10x in solver steps (a slow, spinless
+    # release against a fast, spinning one).  Measured on 8 default starts: 2.5-3x
+    # faster a step, and half the compilation time (design/decisions.md D15c).
+    # The optimiser's update, which is cheap and the same for every start, is vmapped.
+    def step(z, opt_state, best_loss, best_z, alive, lr, model):
+        (loss, status), grad = jax.lax.map(lambda zi: value_and_grad(zi, model), z)
+        return jax.vmap(update, in_axes=(0, 0, 0, 0, 0, None, 0, 0, 0))(
+            z, opt_state, best_loss, best_z, alive, lr, loss, status, grad
+        )
+
+    def evaluate_all(z, model):
+        return jax.lax.map(lambda zi: evaluate(zi, model), z)
+
+    return jax.jit(step), jax.jit(evaluate_all)
 
 
 class _Progress:
