@@ -37,6 +37,7 @@ import math
 
 import equinox as eqx
 import interpax
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -97,7 +98,10 @@ def _interp(xq, nodes, values):
     carry trailing axes), extrapolated by its end polynomials."""
     x = jnp.asarray(nodes, dtype=xq.dtype)
     f = jnp.asarray(values, dtype=xq.dtype)
-    return interpax.interp1d(xq[None], x, f, method=INTERPOLATION, extrap=True)[0]
+    # interpax mixes its integer interval index with floats (in its derivative rules
+    # too), which a caller's strict dtype promotion would refuse.
+    with jax.numpy_dtype_promotion("standard"):
+        return interpax.interp1d(xq[None], x, f, method=INTERPOLATION, extrap=True)[0]
 
 
 class RollTable(eqx.Module):
@@ -148,10 +152,11 @@ class RollTable(eqx.Module):
         # measured table grows without bound: see design/aerodynamics.md §5.4).
         a = jnp.clip(alpha, self.alpha[0], self.alpha[-1])
         j = jnp.clip(jnp.abs(J), 0.0, self.advance_ratio[-1])
-        values = interpax.interp2d(
-            jnp.stack([a, a]), jnp.stack([jnp.zeros_like(j), j]), x, y, f,
-            method=INTERPOLATION, extrap=True,
-        )  # fmt: skip
+        with jax.numpy_dtype_promotion("standard"):  # interpax's index arithmetic
+            values = interpax.interp2d(
+                jnp.stack([a, a]), jnp.stack([jnp.zeros_like(j), j]), x, y, f,
+                method=INTERPOLATION, extrap=True,
+            )  # fmt: skip
         at_zero, at_abs = values[0], values[1]
         return jnp.where(J >= 0, at_abs, 2.0 * at_zero - at_abs)
 
@@ -247,7 +252,8 @@ class TableCoefficients(eqx.Module):
         flat = a.reshape(-1)
         x = jnp.asarray(self.alpha, dtype=a.dtype)
         f = jnp.asarray(np.stack([self.C_L, self.C_D, self.C_M], axis=1), dtype=a.dtype)
-        v = interpax.interp1d(flat, x, f, method=INTERPOLATION, extrap=True)
+        with jax.numpy_dtype_promotion("standard"):  # interpax's index arithmetic
+            v = interpax.interp1d(flat, x, f, method=INTERPOLATION, extrap=True)
         scale = jnp.stack([self.C_L_scale, self.C_D_scale, self.C_M_scale]).astype(a.dtype)
         v = v * scale
         return {n: v[:, i].reshape(a.shape) for i, n in enumerate(("C_L", "C_D", "C_M"))}

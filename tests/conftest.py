@@ -18,6 +18,8 @@ put the cache elsewhere.
 import os
 from pathlib import Path
 
+import pytest
+
 os.environ.setdefault("EQX_ON_ERROR", "nan")
 os.environ.setdefault(
     "JAX_COMPILATION_CACHE_DIR",
@@ -33,3 +35,52 @@ X64 = os.environ.get("FRISBEE_TEST_X64", "1") != "0"
 jax.config.update("jax_enable_x64", X64)
 # No implicit promotions between array dtypes in the library (Python scalars stay weak).
 jax.config.update("jax_numpy_dtype_promotion", "strict")
+
+
+# --- distribution over the pytest-xdist workers (pyproject: --dist loadgroup) -------
+#
+# Each test file is one work unit, so that its tests share their compiled solves in
+# one process (what --dist loadfile did), except the notebook runs: one unit each, so
+# that the six notebooks (a third of the suite's work) spread over the workers instead
+# of queueing on one.  Units start in the order of the items, longest first: the
+# notebooks and the files listed in LONGEST_FIRST, then the rest in file order.
+LONGEST_FIRST = (
+    "test_notebooks.py",
+    "test_cli_design.py",
+    "test_tables.py",
+    "test_cli_simulate.py",
+    "test_cli_fit.py",
+    "test_cli_sweep.py",
+    "test_dynamics.py",
+    "test_cli_startup.py",
+    "test_checks.py",
+    "test_fit.py",
+)
+NOTEBOOKS_LONGEST_FIRST = (
+    "03_throw_design.ipynb",
+    "02_sensitivity_and_sweeps.ipynb",
+    "05_discs_and_wind.ipynb",
+    "04_coefficient_identification.ipynb",
+)
+
+
+def pytest_collection_modifyitems(config, items):
+    def unit(item):
+        path = item.nodeid.split("::")[0]
+        if item.originalname == "test_notebook_runs":
+            return item.nodeid
+        return path
+
+    def rank(item):
+        name = item.nodeid.split("::")[0].rsplit("/", 1)[-1]
+        if item.originalname == "test_notebook_runs":
+            return (0, _rank(item.nodeid.rsplit("[", 1)[-1].rstrip("]"), NOTEBOOKS_LONGEST_FIRST))
+        return (1, _rank(name, LONGEST_FIRST))
+
+    for item in items:
+        item.add_marker(pytest.mark.xdist_group(unit(item)))
+    items.sort(key=rank)  # stable: the order within a file is kept
+
+
+def _rank(name: str, order: tuple[str, ...]) -> int:
+    return order.index(name) if name in order else len(order)

@@ -88,6 +88,17 @@ def test_traced_bad_input_is_a_status_not_a_nan():
     assert np.all(np.isfinite(np.asarray(trajs.y_final)))
 
 
+@jax.jit
+def _edge_gradient(y0, c):
+    weights = jnp.linspace(0.5, 1.5, 12)  # every component of the final state counts
+
+    def final(y0, c):
+        traj = fj.simulate(y0, c, t_end=0.3, dt=None, ground=False, adjoint="forward")
+        return jnp.dot(weights, traj.y_final)
+
+    return jax.jacfwd(final, argnums=(0, 1))(y0, c)
+
+
 @pytest.mark.parametrize(
     "name, y0",
     [
@@ -102,15 +113,12 @@ def test_traced_bad_input_is_a_status_not_a_nan():
     ],
 )
 def test_edge_cases_have_finite_states_and_gradients(name, y0):
-    weights = jnp.linspace(0.5, 1.5, 12)  # every component of the final state counts
-
-    def final(y0, c):
-        return jnp.dot(weights, fj.simulate(y0, c, t_end=0.3, dt=None, ground=False).y_final)
-
     traj = fj.simulate(y0, C, t_end=0.3, dt=None, ground=False)
     assert traj.status_name == "reached_t_end", name
     assert np.all(np.isfinite(np.asarray(traj.y_final))), name
-    g_state, g_coef = jax.grad(final, argnums=(0, 1))(y0, C)
+    # Forward mode, one compiled program for the four cases (reverse mode at these
+    # edges is checked against forward mode in test_outcomes.py).
+    g_state, g_coef = _edge_gradient(y0, C)
     assert np.all(np.isfinite(np.asarray(g_state))), name
     assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(g_coef)), name
 

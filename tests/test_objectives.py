@@ -22,11 +22,18 @@ def _flight(p):
     return fj.simulate(y0, ULTRASTAR.coefficients, ULTRASTAR.disc, **TIGHT), y0
 
 
+@jax.jit  # one program: evaluated eagerly, every operation would compile on its own
+def _values_and_losses(p):
+    traj, y0 = _flight(p)
+    values = {name: obj.value(traj, y0) for name, obj in OBJECTIVES.items()}
+    losses = {name: obj.loss(traj, y0) for name, obj in OBJECTIVES.items()}
+    return fj.flight_outcomes(traj, y0), values, losses
+
+
 def test_formulas_from_the_outcomes():
-    traj, y0 = _flight(jnp.asarray(P0))
-    o = fj.flight_outcomes(traj, y0)
+    o, values, losses = _values_and_losses(jnp.asarray(P0))
     x, y, t = float(o.x_land), float(o.y_land), float(o.t_land)
-    values = {name: float(obj.value(traj, y0)) for name, obj in OBJECTIVES.items()}
+    values = {name: float(v) for name, v in values.items()}
     assert values["range"] == pytest.approx(float(o.range), rel=1e-14)
     target = (x - 15.0) ** 2 + (y + 4.0) ** 2 + 10.0 * (t - 2.0) ** 2
     assert values["target with flight time"] == pytest.approx(target, rel=1e-12)
@@ -38,7 +45,7 @@ def test_formulas_from_the_outcomes():
     # Signs: maximised objectives minimise -value, minimised ones the value itself.
     for name, obj in OBJECTIVES.items():
         sign = -1.0 if obj.sense == "max" else 1.0
-        assert float(obj.loss(traj, y0)) == pytest.approx(sign * values[name], rel=1e-14)
+        assert float(losses[name]) == pytest.approx(sign * values[name], rel=1e-14)
     assert OBJECTIVES["combined"].name == "1*range + 0.5*target"
 
 

@@ -263,14 +263,17 @@ def test_flight_gradients_wrt_scales_and_rates():
     throw = fj.Throw(speed=14.0, launch_angle=0.105, nose=0.087, spin=-50.0, height=1.0)
     c0 = PC.coefficients
     names = ("C_L_scale", "C_D_scale", "C_M_scale", "C_R_scale", "C_Mq", "C_Nr")
-    kw = dict(rtol=1e-10, atol=1e-10, dt=None)
+    # Forward mode (the design and sensitivity default), and one compiled program for
+    # the twelve finite-difference solves.
+    kw = dict(rtol=1e-10, atol=1e-10, dt=None, adjoint="forward")
 
+    @jax.jit
     def rng(values):
         c = dataclasses.replace(c0, **dict(zip(names, values, strict=True)))
         return fj.outcomes(throw, c, PC.disc, **kw).range
 
     p0 = jnp.array([float(getattr(c0, n)) for n in names])
-    g = jax.grad(rng)(p0)
+    g = jax.jacfwd(rng)(p0)
     for i in range(len(names)):
         # A 1 % step keeps the solver's noise (~1e-9 m at tolerance 1e-10) and the
         # truncation error below 1e-3 of the derivative (observed up to 1.1e-4).

@@ -1,6 +1,5 @@
 """Throw <-> 12-state: exact round trip and the documented signs."""
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -82,13 +81,16 @@ def test_the_paper_throws_are_right_hand_backhands():
 
 
 def test_to_state_is_differentiable():
-    def landing_x(speed):
-        s = fj.Throw(speed=speed).to_state()
-        c = fj.disc_preset("ultrastar").coefficients
-        return fj.simulate(s, c, dt=None, rtol=1e-11, atol=1e-11).y_final[0]
+    # Forward and reverse mode of the conversion against central differences, in every
+    # field at once (the derivatives through the solve are checked in test_outcomes.py).
+    from jax.test_util import check_grads
 
-    g = jax.grad(landing_x)(14.0)
-    assert np.isfinite(float(g)) and float(g) > 0  # faster releases go further here
+    def state(values):
+        return fj.Throw(**dict(zip(fj.THROW_FIELDS, values, strict=True))).to_state().to_array()
+
+    throw = _random_throws(1, seed=3)[0]
+    values = jnp.asarray([float(getattr(throw, f)) for f in fj.THROW_FIELDS])
+    check_grads(state, (values,), order=2, modes=("fwd", "rev"), eps=1e-6, atol=1e-6, rtol=1e-6)
 
 
 def test_implausible_speeds_are_an_error_or_a_warning():

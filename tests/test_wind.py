@@ -1,6 +1,7 @@
 """Wind: air-relative aerodynamics, Galilean invariance, the log profile, gradients."""
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -83,19 +84,20 @@ def test_log_profile():
     assert np.isfinite(float(g))
 
 
+@functools.partial(jax.jit, static_argnums=1)  # one program for the value and the differences
 def _landing_x(speed, wind_kind):
     if wind_kind == "constant":
         env = fj.Environment(wind=fj.ConstantWind(speed, np.pi))
     else:
         env = fj.Environment(wind=fj.LogWind(ref_speed=speed, direction=np.pi))
     return fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, environment=env, dt=None,
-                       rtol=1e-11, atol=1e-11).y_final[0]  # fmt: skip
+                       rtol=1e-11, atol=1e-11, adjoint="forward").y_final[0]  # fmt: skip
 
 
 @pytest.mark.parametrize("wind_kind", ["constant", "log"])
 def test_gradient_with_respect_to_wind_speed(wind_kind):
     speed = 3.0
-    g = float(jax.grad(_landing_x)(speed, wind_kind))
+    g = float(jax.jacfwd(_landing_x)(speed, wind_kind))  # forward mode: the cheaper compile
     h = 1e-4
     fd = (float(_landing_x(speed + h, wind_kind)) - float(_landing_x(speed - h, wind_kind))) / (
         2 * h
