@@ -9,8 +9,9 @@ through its sigmoid bounds, the ``Range`` loss):
 * ``jacfwd``: value and gradient in forward mode (diffrax ``ForwardMode``);
 * ``grad``: value and gradient in reverse mode (``RecursiveCheckpointAdjoint``);
 
-each for one throw and for a batch of 8 (``jax.vmap``).  Per case: the time to
-the first result (trace + compile + run) and the median run time after it.
+each for one throw and for a batch of 8, vmapped (``jax.vmap``) and mapped
+(``lax.map``, one throw after another: how ``design_throw`` solves its starts).
+Per case: the time to the first result (trace + compile + run) and the median run time after it.
 Targets: value-and-gradient <= 3x the forward solve for one throw, <= 5x for 8;
 time to the first gradient <= 3x that of the forward solve.
 
@@ -47,7 +48,7 @@ import frisbee_jax as fj
 from frisbee_jax import design as D
 from frisbee_jax.settings import DESIGN
 
-mode, batch = sys.argv[1], int(sys.argv[2])
+mode, batch, batching = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 preset = fj.disc_preset("ultrastar")
 free = D.DESIGN_FIELDS
 lo = jnp.array([D.DEFAULT_BOUNDS[f][0] for f in free])
@@ -68,7 +69,12 @@ else:
     def f(z):
         g, value = jax.jacfwd(lambda z: (loss(z),) * 2, has_aux=True)(z)
         return value, g
-g = jax.jit(jax.vmap(f) if batch > 1 else f)
+if batch == 1:
+    g = jax.jit(f)
+elif batching == "map":  # one throw after another, as design_throw solves its starts
+    g = jax.jit(lambda z: jax.lax.map(f, z))
+else:
+    g = jax.jit(jax.vmap(f))
 # Releases spread over the bounds (the middle, and around it for a batch).
 z = jnp.linspace(-0.6, 0.6, batch)[:, None] + jnp.linspace(-0.3, 0.3, len(free))
 z = z if batch > 1 else z[0]
@@ -98,25 +104,29 @@ def part1():
     print("== Part 1: the cost of a gradient (fresh processes, no persistent cache)")
     print(f"   load average before: {load()}", flush=True)
     results = {}
-    for batch in (1, 8):
-        for mode in ("forward", "jacfwd", "grad"):
-            out = subprocess.run([str(PY), "-c", CASE, mode, str(batch)], env=clean_env(),
-                                 capture_output=True, text=True, cwd=ROOT)  # fmt: skip
-            if out.returncode != 0:
-                raise RuntimeError(out.stderr[-3000:])
-            r = json.loads(out.stdout.strip().splitlines()[-1])
-            results[mode, batch] = r
-            print(f"   {mode:8s} batch {batch}: first {r['first']:6.2f} s, "
-                  f"run {r['run'] * 1e3:8.2f} ms   (load {load()})", flush=True)  # fmt: skip
-    print("   ratios to the forward solve of the same batch:")
-    for batch, limit in ((1, 3.0), (8, 5.0)):
-        base = results["forward", batch]
-        for mode in ("jacfwd", "grad"):
-            r = results[mode, batch]
-            run, first = r["run"] / base["run"], r["first"] / base["first"]
-            print(f"   {mode:8s} batch {batch}: run {run:5.2f}x "
-                  f"({'met' if run <= limit else 'NOT met'}, <= {limit:g}x); first result "
-                  f"{first:5.2f}x ({'met' if first <= 3 else 'NOT met'}, <= 3x)")  # fmt: skip
+    cases = [(1, "-", m) for m in ("forward", "jacfwd", "grad")]
+    cases += [(8, b, m) for b in ("vmap", "map") for m in ("forward", "jacfwd", "grad")]
+    for batch, batching, mode in cases:
+        out = subprocess.run([str(PY), "-c", CASE, mode, str(batch), batching],
+                             env=clean_env(), capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+        if out.returncode != 0:
+            raise RuntimeError(out.stderr[-3000:])
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        results[mode, batch, batching] = r
+        print(f"   {mode:8s} batch {batch} {batching:4s}: first {r['first']:6.2f} s, "
+              f"run {r['run'] * 1e3:8.2f} ms   (load {load()})", flush=True)  # fmt: skip
+    print("   ratios to the forward solve of the same batch (for 8: also to the vmapped one):")
+    for batch, batching, limit in ((1, "-", 3.0), (8, "vmap", 5.0), (8, "map", 5.0)):
+        for base_batching in dict.fromkeys((batching, "vmap" if batch > 1 else "-")):
+            base = results["forward", batch, base_batching]
+            for mode in ("jacfwd", "grad"):
+                r = results[mode, batch, batching]
+                run, first = r["run"] / base["run"], r["first"] / base["first"]
+                ok_run = "met" if run <= limit else "NOT met"
+                ok_first = "met" if first <= 3 else "NOT met"
+                print(f"   {mode:8s} batch {batch} {batching:4s} / forward {base_batching:4s}: "
+                      f"run {run:5.2f}x ({ok_run}, <= {limit:g}x); "
+                      f"first result {first:5.2f}x ({ok_first}, <= 3x)")  # fmt: skip
     print(f"   load average after: {load()}", flush=True)
 
 
