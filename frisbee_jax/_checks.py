@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from .state import STATE_NAMES
+from .state import IZ, STATE_NAMES
 from .tables import TableCoefficients
 
 __all__ = ["Inputs", "Rule", "RULES", "check_inputs", "invalid_input_mask", "rule_error"]
@@ -125,7 +125,7 @@ RULES: tuple[Rule, ...] = (
         "release_above_ground",
         "initial z = {z:.6g} m is at or below the ground; release above z = 0",
         lambda xp, z: z <= 0,
-        lambda i: _one(z=i.y0[2]) if i.y0 is not None and i.ground else (),
+        lambda i: _one(z=i.y0[IZ]) if i.y0 is not None and i.ground else (),
     ),
     Rule(
         "coefficient_finite",

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .state import STATE_NAMES
+from .state import IPHI, ITHETA, POSITION, STATE_NAMES, VELOCITY
 
 # Matplotlib is imported by the functions that draw, not with this module.
 if TYPE_CHECKING:
@@ -190,7 +190,7 @@ def rows_of(trajectory) -> np.ndarray:
 
 def _air_velocity(rows: np.ndarray, environment) -> np.ndarray:
     """(u, v, w) relative to the air, in B, per row [m/s]."""
-    velocity = rows[:, 4:7]
+    velocity = rows[:, 1:][:, VELOCITY]  # rows: t, then the state
     if environment is None:
         return velocity
     import jax
@@ -199,8 +199,8 @@ def _air_velocity(rows: np.ndarray, environment) -> np.ndarray:
     from .frames import T_NB
 
     def wind_in_B(row):
-        W = environment.wind(row[1:4], row[0])
-        return T_NB(row[7], row[8]).T @ W
+        t, y = row[0], row[1:]
+        return T_NB(y[IPHI], y[ITHETA]).T @ environment.wind(y[POSITION], t)
 
     return velocity - np.asarray(jax.vmap(wind_in_B)(jnp.asarray(rows)))
 
@@ -212,7 +212,7 @@ def quantities(rows: np.ndarray, environment=None) -> dict[str, np.ndarray]:
     for name in ("phi", "theta"):
         # The solve reports the angles in (-π, π]; a continuous curve reads better.
         q[name] = np.unwrap(q[name])
-    q["speed"] = np.linalg.norm(rows[:, 4:7], axis=1)
+    q["speed"] = np.linalg.norm(rows[:, 1:][:, VELOCITY], axis=1)
     u, v, w = _air_velocity(rows, environment).T
     q["alpha"] = np.arctan2(-w, np.hypot(u, v))  # as aerodynamics.aero_quantities
     return q

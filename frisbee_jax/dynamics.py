@@ -47,6 +47,7 @@ from jaxtyping import Array, Float
 
 from .aerodynamics import Coefficients, aero_body
 from .parameters import Disc, Environment
+from .state import ANGLES, ITHETA, POSITION, RATES, VELOCITY
 
 __all__ = [
     "Model",
@@ -170,11 +171,11 @@ def to_internal(y: Float[Array, "12"]) -> Float[Array, "14"]:
     ``q`` is the quaternion of ``T(φ, θ)``, ``v = T (u, v, w)``, ``ω = (φ' cos θ,
     θ', φ' sin θ + γ')`` and ``ψ = γ``.  Exact; defined for every attitude.
     """
-    phi, theta, gamma, phi_dot, theta_dot, g_dot = y[6], y[7], y[8], y[9], y[10], y[11]
+    (phi, theta, gamma), (phi_dot, theta_dot, g_dot) = y[ANGLES], y[RATES]
     T = _T_NB(phi, theta)
     omega = jnp.stack([phi_dot * jnp.cos(theta), theta_dot, phi_dot * jnp.sin(theta) + g_dot])
     return jnp.concatenate(
-        [y[0:3], T @ y[3:6], _euler_to_quaternion(phi, theta), omega, gamma[None]]
+        [y[POSITION], T @ y[VELOCITY], _euler_to_quaternion(phi, theta), omega, gamma[None]]
     )
 
 
@@ -229,7 +230,7 @@ def paper_vector_field(
     :func:`to_paper` of the internal field: ``y' = (∂ to_paper/∂z) z'`` at
     ``z = to_internal(y)``.  The same model as the Euler-angle equations of
     ``design/equations.md`` (singular, like them, at cos θ = 0)."""
-    branch = jnp.where(jnp.cos(y[7]) >= 0, 1.0, -1.0).astype(y.dtype)
+    branch = jnp.where(jnp.cos(y[ITHETA]) >= 0, 1.0, -1.0).astype(y.dtype)
     z = to_internal(y)
     dz = vector_field(t, z, model)
     return jax.jvp(lambda s: to_paper(s, branch), (z,), (dz,))[1]

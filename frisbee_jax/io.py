@@ -55,7 +55,7 @@ from jaxtyping import ArrayLike, Float
 
 from .discs import coefficients_to_json
 from .markers import MarkerData, check_markers
-from .state import STATE_NAMES
+from .state import IX, IY, STATE_NAMES
 
 __all__ = [
     "CSV_HEADER",
@@ -342,8 +342,8 @@ def trajectory_summary(trajectory) -> dict:
     if landed:
         landing = {
             "t": _json_float(trajectory.t_final),
-            "x": _json_float(y_final[0]),
-            "y": _json_float(y_final[1]),
+            "x": _json_float(y_final[IX]),
+            "y": _json_float(y_final[IY]),
         }
     return {
         "landed": landed,

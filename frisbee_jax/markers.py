@@ -32,7 +32,7 @@ from .aerodynamics import Coefficients
 from .frames import R_NC, T_NB
 from .parameters import Disc, Environment
 from .simulation import Status, simulate
-from .state import State
+from .state import ANGLES, POSITION, State
 
 __all__ = [
     "DEFAULT_MARKERS",
@@ -136,7 +136,7 @@ def marker_positions(
     markers = jnp.asarray(markers, states.dtype)
 
     def one(y):
-        return y[:3] + markers @ R_NC(y[6], y[7], y[8]).T
+        return y[POSITION] + markers @ R_NC(*y[ANGLES]).T
 
     if states.ndim == 1:
         return one(states)

@@ -51,6 +51,7 @@ import numpy as np
 
 from ._arrays import as_float
 from .outcomes import OUTCOME_NAMES, flight_outcomes
+from .state import IX, IY, IZ
 
 __all__ = ["Objective", "Range", "Target", "Curve", "Hover", "Combined", "Constraint"]
 
@@ -212,11 +213,11 @@ class Curve(Objective):
 def _region_weights(trajectory, x, y, radius, z_min, eps_r, eps_z):
     valid = jnp.isfinite(trajectory.ts) & (trajectory.ts <= trajectory.t_final)
     ys = jnp.where(valid[:, None], trajectory.ys, trajectory.y_final)
-    r = jnp.hypot(ys[:, 0] - x, ys[:, 1] - y)
+    r = jnp.hypot(ys[:, IX] - x, ys[:, IY] - y)
     # Rows past the end hold the final (landing) state at t_final, so the interval from
     # the last grid time to the landing is counted with the landing's weight, and the
     # value is continuous as the landing time crosses a grid time.
-    inside = jax.nn.sigmoid((radius - r) / eps_r) * jax.nn.sigmoid((ys[:, 2] - z_min) / eps_z)
+    inside = jax.nn.sigmoid((radius - r) / eps_r) * jax.nn.sigmoid((ys[:, IZ] - z_min) / eps_z)
     return inside, valid
 
 

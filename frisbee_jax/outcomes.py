@@ -44,7 +44,7 @@ from .simulation import (
     resolve_settings,
     solve_status,
 )
-from .state import State
+from .state import IPHI, ITHETA, IX, IY, IZ, VELOCITY, State
 
 __all__ = ["Outcomes", "OUTCOME_NAMES", "flight_outcomes", "outcomes"]
 
@@ -102,7 +102,7 @@ def _safe_norm(x, y):
 
 
 def _inertial_velocity(ys):
-    return jax.vmap(lambda y: T_NB(y[6], y[7]) @ y[3:6])(ys)
+    return jax.vmap(lambda y: T_NB(y[IPHI], y[ITHETA]) @ y[VELOCITY])(ys)
 
 
 def _hermite_max(t0, t1, z0, z1, m0, m1):
@@ -162,7 +162,7 @@ def flight_outcomes(trajectory: Trajectory, state0: State | Float[Array, "12"]) 
     ys = jnp.concatenate([jnp.where(valid[:, None], trajectory.ys, y_final), y_final[None]])
     vN = _inertial_velocity(ys)
 
-    z, vz = ys[:, 2], vN[:, 2]
+    z, vz = ys[:, IZ], vN[:, 2]
     seg_max = jax.vmap(_hermite_max)(ts[:-1], ts[1:], z[:-1], z[1:], vz[:-1], vz[1:])
     max_height = jnp.maximum(jnp.max(seg_max), jnp.max(z))
 
@@ -178,9 +178,10 @@ def flight_outcomes(trajectory: Trajectory, state0: State | Float[Array, "12"]) 
     )
     heading_change = jnp.sum(dpsi)
 
-    v0 = T_NB(y0[6], y0[7]) @ y0[3:6]
+    v0 = T_NB(y0[IPHI], y0[ITHETA]) @ y0[VELOCITY]
+    xy = slice(IX, IY + 1)
     return release_outcomes(
-        y_final[:2], t_final, y0[:2], v0[:2], max_height, heading_change, trajectory.status
+        y_final[xy], t_final, y0[xy], v0[:2], max_height, heading_change, trajectory.status
     )
 
 
