@@ -350,6 +350,17 @@ def disc_preset(name: str) -> DiscPreset:
 
     Raises:
         ValueError: for an unknown name.
+
+    Example::
+
+        >>> import frisbee_jax as fj
+        >>> preset = fj.disc_preset("ultrastar")
+        >>> preset.name, float(preset.disc.mass)
+        ('ultrastar', 0.175)
+        >>> fj.disc_preset("frisbee")
+        Traceback (most recent call last):
+        ...
+        ValueError: unknown disc 'frisbee'; expected one of ...
     """
     if name not in DISC_PRESETS:
         raise ValueError(f"unknown disc {name!r}; expected one of {', '.join(DISC_PRESETS)}")

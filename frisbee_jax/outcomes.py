@@ -277,6 +277,15 @@ def outcomes(
         settings: a :class:`~frisbee_jax.SolveSettings` (default ``ACCURATE``;
             its ``dt`` is not used).
         **overrides: fields of the settings to replace (``t_end``, ``rtol``, …).
+
+    Example (float64 on)::
+
+        >>> import frisbee_jax as fj
+        >>> preset = fj.disc_preset("ultrastar")
+        >>> throw = fj.Throw(speed=14.0, launch_angle=0.1, nose=0.05, spin=-60.0, height=1.0)
+        >>> o = fj.outcomes(throw, preset.coefficients, preset.disc)
+        >>> o.status_label, round(float(o.range), 2), round(float(o.t_land), 3)
+        ('landed', 18.19, 2.227)
     """
     inputs, settings = outcome_inputs(
         state0, coefficients, disc, environment, settings=settings, **overrides

@@ -345,6 +345,15 @@ def simulate(
             area, density or gravity, a release at or below the ground with
             ``ground=True``, or a bad grid.  Traced inputs (under ``jit``/``vmap``)
             get the status ``invalid_input`` instead.
+
+    Example (float64 on): the paper's bffl8 flight with its section-4 coefficients::
+
+        >>> import frisbee_jax as fj
+        >>> flight = fj.paper_flight("bffl8")
+        >>> traj = fj.simulate(flight.state0, flight.reconstructed, t_end=flight.duration,
+        ...                    ground=False)
+        >>> traj.status_name, round(float(traj.final_state.x), 2)
+        ('reached_t_end', 5.3)
     """
     settings, t_end = resolve_settings(settings, ACCURATE, **overrides)
     disc = Disc() if disc is None else disc

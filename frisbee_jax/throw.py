@@ -77,6 +77,17 @@ class Throw(eqx.Module):
         x, y: release position [m].
         phi_dot, theta_dot: wobble, the Euler rates φ', θ' [rad/s].
         spin_angle: γ at release [rad].
+
+    Example (float64 on): the 12-state of a release, and back::
+
+        >>> import frisbee_jax as fj
+        >>> throw = fj.Throw(speed=14.0, launch_angle=0.1, nose=0.05, spin=-60.0, height=1.0)
+        >>> state = throw.to_state()
+        >>> round(float(state.u), 4), round(float(state.w), 4), round(float(state.theta), 4)
+        (13.9825, -0.6997, -0.15)
+        >>> back = fj.Throw.from_state(state)
+        >>> round(float(back.speed), 10), round(float(back.nose), 10)
+        (14.0, 0.05)
     """
 
     speed: Float[Array, ""] = _f(14.0)
