@@ -61,6 +61,7 @@ def test_notebook_committed_executed(path):
     )
 
 
+@pytest.mark.slow  # 40-250 s each: a third of the suite (-m "not slow" skips them)
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_runs(path, kernel_dir, tmp_path, monkeypatch):
     monkeypatch.setenv("JUPYTER_PATH", str(kernel_dir))
