@@ -292,7 +292,9 @@ def outcomes(
     )
     root_tol = settings.root_tolerance(float(jnp.finfo(inputs.y0.dtype).eps))
     y0, coefficients, disc, environment, t_end, _, _ = inputs
-    return _solve_outcomes(y0, coefficients, disc, environment, t_end, settings, root_tol)
+    return _solve_outcomes(
+        y0, coefficients, disc, environment, t_end, settings.solve_key(), root_tol
+    )
 
 
 def outcome_inputs(

@@ -93,6 +93,18 @@ class SolveSettings(eqx.Module):
         kept = {k: v for k, v in changes.items() if v is not None or k in ("dt", "root_tol")}
         return dataclasses.replace(self, **kept)
 
+    def solve_key(self) -> "SolveSettings":
+        """These settings as a compiled solve depends on them: ``t_end``, ``dt`` and
+        ``root_tol`` reach the solve as values (an end-time array, output times, a
+        root tolerance), so here they take their defaults.  Passed to the jitted
+        solves, it lets a new end time or output grid reuse the compiled program."""
+        return dataclasses.replace(
+            self,
+            t_end=_defaults.ACCURATE["t_end"],
+            dt=None,
+            root_tol=_defaults.ACCURATE["root_tol"],
+        )
+
     def diffrax_solver(self) -> diffrax.AbstractAdaptiveSolver:
         """The diffrax solver instance."""
         return _SOLVER_CLASSES[self.solver]()

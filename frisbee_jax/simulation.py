@@ -383,4 +383,6 @@ def simulate(
     check_output_times(ts, t_end)
     root_tol = settings.root_tolerance(float(jnp.finfo(dtype).eps))
     t_end = jnp.asarray(t_end, dtype=y0.dtype)
-    return _solve(y0, coefficients, disc, environment, t_end, ts, bool(ground), settings, root_tol)
+    return _solve(
+        y0, coefficients, disc, environment, t_end, ts, bool(ground), settings.solve_key(), root_tol
+    )

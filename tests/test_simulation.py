@@ -120,6 +120,11 @@ def test_vmap_equals_loop_and_no_recompile():
     assert simulation._solve._cached._cache_size() == cache
     run(batch * 1.001)
     assert simulation._solve._cached._cache_size() == cache
+    # A new end time or grid step reaches the solve as values (SolveSettings.solve_key):
+    # with the same number of output times, nothing compiles again.
+    fj.simulate(batch[0], coefficients, dt=0.05, t_end=20.0 + 1e-9)
+    fj.simulate(batch[0], coefficients, ts=jnp.linspace(0.0, 7.0, 401), t_end=7.0)
+    assert simulation._solve._cached._cache_size() == cache
 
 
 def test_batched_failure_is_reported_per_throw():
