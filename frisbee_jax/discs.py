@@ -25,6 +25,7 @@ the paper's Table 2 disc.
 import dataclasses
 import json
 import math
+import textwrap
 from pathlib import Path
 
 from ._checks import Inputs, check_inputs
@@ -74,6 +75,51 @@ class DiscPreset:
     disc: Disc
     source: str
     notes: str = ""
+
+    def summary_lines(self, width: int = 92) -> list[str]:
+        """The preset as ``frisbee discs`` lists it: its name, source and notes, its
+        coefficients and options (a linear disc) or tables and rate terms (a table
+        disc), and its mass properties, as lines of at most ``width`` characters."""
+        c, d = self.coefficients, self.disc
+
+        def fill(label: str, text: str) -> str:
+            indent = " " * len(label)
+            return textwrap.fill(text, width, initial_indent=label, subsequent_indent=indent,
+                                 break_on_hyphens=False)  # fmt: skip
+
+        def values(names) -> str:
+            return "  ".join(f"{n} {float(getattr(c, n)):.6g}" for n in names)
+
+        lines = [self.name, fill("  source        ", self.source)]
+        if self.notes:
+            lines.append(fill("  notes         ", self.notes))
+        if isinstance(c, TableCoefficients):
+            deg = [round(math.degrees(a), 6) for a in c.alpha]
+            lines += [
+                f"  tables        C_L C_D C_M at {len(deg)} angles, {deg[0]:g}...{deg[-1]:g} deg",
+                f"  rates         {values(RATE_NAMES)}",
+            ]
+            roll = c.roll_table
+            if roll is not None:
+                lines.append(
+                    f"                C_R(alpha, J) at {len(roll.alpha)} angles "
+                    f"({math.degrees(roll.alpha[0]):g}...{math.degrees(roll.alpha[-1]):g} deg) "
+                    f"x {len(roll.advance_ratio)} advance ratios (0...{roll.advance_ratio[-1]:g})"
+                )
+        else:
+            options = "  ".join(f"{n} {v}" for n, v in c.options().items())
+            lines += [
+                f"  coefficients  {values(COEFFICIENT_NAMES[:4])}",
+                f"                {values(COEFFICIENT_NAMES[4:])}",
+                f"                {values(GENERAL_COEFFICIENT_NAMES)}",
+                f"  options       {options}",
+            ]
+        lines.append(
+            f"  disc          m {float(d.mass):g} kg, I_a {float(d.I_axial):g} kg m^2, "
+            f"I_d {float(d.I_diametral):g} kg m^2, d {float(d.diameter):g} m, "
+            f"A {float(d.area):g} m^2"
+        )
+        return lines
 
 
 # Hummel (2003), UC Davis MS thesis "Frisbee flight simulation and throw

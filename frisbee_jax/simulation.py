@@ -32,7 +32,7 @@ from .aerodynamics import Coefficients
 from .dynamics import Model, to_internal, to_paper, vector_field
 from .parameters import Disc, Environment
 from .settings import ACCURATE, SolveSettings
-from .state import ITHETA, IU, IZ, State
+from .state import ITHETA, IU, IZ, STATE_NAMES, State
 from .tables import TableCoefficients
 from .wind import AbstractWind
 
@@ -138,6 +138,31 @@ class Trajectory(eqx.Module):
     def final_state(self) -> State:
         """:attr:`y_final` as a named :class:`State`."""
         return State.from_array(self.y_final)
+
+    def summary_lines(self, state0) -> list[str]:
+        """The flight from the release state ``state0`` (12,) to its end, as the lines
+        of ``frisbee simulate``'s summary: the status, the landing (or final) point, the
+        travel, the drop, the spin and the final angles.  Concrete, unbatched only."""
+        s0, sf = (dict(zip(STATE_NAMES, np.asarray(y, float).tolist(), strict=True))
+                  for y in (state0, self.y_final))  # fmt: skip
+
+        def omega3(s):  # the spin rate about the disc axis, phi' sin(theta) + gamma'
+            return s["phi_dot"] * math.sin(s["theta"]) + s["gamma_dot"]
+
+        if bool(self.landed):
+            end = f"landing      x = {sf['x']:.4f} m, y = {sf['y']:.4f} m"
+        else:
+            end = f"final point  x = {sf['x']:.4f} m, y = {sf['y']:.4f} m, z = {sf['z']:.4f} m"
+        return [
+            f"status       {self.status_name} at t = {float(self.t_final):.4g} s "
+            f"({int(self.n_steps)} solver steps)",
+            end,
+            f"x travel     {sf['x'] - s0['x']:.4f} m (y drift {sf['y'] - s0['y']:.4f} m)",
+            f"drop         {s0['z'] - sf['z']:.4f} m (z {s0['z']:.4f} -> {sf['z']:.4f} m)",
+            f"spin         gamma_dot {s0['gamma_dot']:.4g} -> {sf['gamma_dot']:.4g} rad/s "
+            f"(spin rate omega3 {omega3(s0):.4g} -> {omega3(sf):.4g} rad/s)",
+            f"final angles phi = {sf['phi']:.4f} rad, theta = {sf['theta']:.4f} rad",
+        ]
 
     def rows(self):
         """The output as a NumPy array of rows ``(t, *state)``: each grid time up

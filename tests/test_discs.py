@@ -171,3 +171,21 @@ def test_ultrastar_flight_is_invariant_under_a_rotation_about_the_vertical():
     for name in ("range", "lateral", "heading_change", "t_land", "max_height"):
         assert float(getattr(runs[1], name)) == pytest.approx(float(getattr(runs[0], name)),
                                                               abs=1e-9)  # fmt: skip
+
+
+def test_summary_lines_of_a_linear_and_a_table_disc():
+    # What 'frisbee discs' lists for a preset: its coefficients and options, or its
+    # tables and rate terms, then its mass properties; the source and notes filled to
+    # the width asked.
+    lines = fj.disc_preset("paper-bffl8").summary_lines(width=60)
+    assert lines[0] == "paper-bffl8" and lines[1].startswith("  source        ")
+    assert "  coefficients  C_lo 1.17  C_la 0.28  C_do 5.07  C_da 0.077" in lines
+    assert any(ln.startswith("  options       spin_scale none") for ln in lines)
+    assert lines[-1].startswith("  disc          m 0.175 kg") and lines[-1].endswith("m^2")
+    head = lines[: lines.index("  coefficients  C_lo 1.17  C_la 0.28  C_do 5.07  C_da 0.077")]
+    filled = "\n".join(head).splitlines()
+    assert len(filled) > 3 and all(len(ln) <= 60 for ln in filled)
+    table = fj.disc_preset("potts-crowther").summary_lines()
+    assert any(ln.startswith("  tables        C_L C_D C_M at 26 angles, -90...90 deg")
+               for ln in table)  # fmt: skip
+    assert any(ln.startswith("  rates         C_Rr ") for ln in table)

@@ -175,3 +175,22 @@ def test_float32_works():
     # float32 round-off and the looser tolerance move the landing by ~mm.
     np.testing.assert_allclose(np.asarray(traj32.y_final[:2]), np.asarray(traj64.y_final[:2]),
                                atol=5e-3)  # fmt: skip
+
+
+def test_summary_lines_describe_the_flight_from_its_release():
+    # The lines of 'frisbee simulate': the status, the landing point, the travel and
+    # drop from the release, the spin (the Euler rate and omega3) and the final angles.
+    y0 = np.array([0.0, 0, 1, 14, 0, 0, 0, 0, 0, 0, 0, -60])
+    yf = np.array([15.0, -3, 0, 5, 0, 0, 0.5, -0.5, 9, 0, 0, -60.5])
+    traj = fj.Trajectory(ts=np.zeros(1), ys=np.zeros((1, 12)), t_final=np.asarray(2.0),
+                         y_final=yf, landed=np.asarray(True), status=np.asarray(1),
+                         n_steps=np.asarray(693))  # fmt: skip
+    lines = traj.summary_lines(y0)
+    assert lines[0] == f"status       {traj.status_name} at t = 2 s (693 solver steps)"
+    assert lines[1:4] == [
+        "landing      x = 15.0000 m, y = -3.0000 m",
+        "x travel     15.0000 m (y drift -3.0000 m)",
+        "drop         1.0000 m (z 1.0000 -> 0.0000 m)",
+    ]
+    assert lines[4].endswith("(spin rate omega3 -60 -> -60.5 rad/s)")
+    assert lines[5] == "final angles phi = 0.5000 rad, theta = -0.5000 rad"

@@ -1,37 +1,20 @@
-"""The ``frisbee`` command line: a thin shell over the public API.
+"""The ``frisbee`` command line: a thin shell over the public API that parses,
+calls the library and writes.  One module per subcommand (:data:`_COMMAND_HELP`
+lists them), each with ``add(subparsers)``, which registers its parser with
+``run(args) -> int`` as the default ``run``; what they share is in the private
+modules (options and helpers in :mod:`._common`, their resolution in
+:mod:`._resolve`, help blocks in :mod:`._help`).  No command imports another.
 
-Subcommands, one module each:
+Exit codes: 0 success; 1 a failed solve (the requested files are still written) or
+a file that cannot be written; 2 bad arguments or inputs, reported as one line
+``frisbee: error: ...`` on stderr; 130 interrupted.
 
-* ``frisbee simulate`` (:mod:`.simulate`) — one throw; prints a summary and
-  optionally writes the trajectory (CSV), a JSON summary and a figure;
-* ``frisbee demo`` (:mod:`.demo`) — the paper's two flights with both coefficient
-  presets, compared with the numbers of the paper's section 4;
-* ``frisbee discs`` (:mod:`.discs`) — the disc presets; its ``--help`` explains
-  every coefficient and the coefficients file format;
-* ``frisbee sensitivity`` (:mod:`.sensitivity`) — the gradient (or elasticities)
-  of one flight outcome with respect to the release and every coefficient;
-* ``frisbee sweep`` (:mod:`.sweep`) — a grid of throws or a file of release
-  states, batched, to a CSV of outcomes and a figure;
-* ``frisbee design`` (:mod:`.design`) — a release designed by gradient descent
-  through the solver (range, target, curve, hover), to JSON and a figure.
-
-The shared options and their resolution live in :mod:`._common`.
-
-Exit codes: 0 success; 1 a failed solve (the requested files are still
-written) or a file that cannot be written; 2 bad arguments or inputs, reported
-as one line ``frisbee: error: ...`` on stderr.
-
-Each subcommand module has ``add(subparsers)``, which registers its parser with
-``run(args) -> int`` as the default ``run``; :data:`_COMMAND_HELP` lists them.
-
-Start-up: ``frisbee --help`` and ``frisbee COMMAND --help`` import no JAX.  Only
-the module of the command given is imported (the others get a placeholder parser
-with their one-line help), the modules import the library in ``run``, and the
-parsers take the library's names from :mod:`._names`.  When ``main`` is the
-process's entry point (``argv`` None: the console script, ``python -m``), it also
-sets ``EQX_ON_ERROR=nan`` (unless set) and turns on JAX's persistent compilation
-cache (:mod:`._cache`), both process-wide, and for ``frisbee sweep`` exposes one
-host device per core (``XLA_FLAGS``), so that the sweep uses every core;
+Start-up: ``frisbee --help`` and ``frisbee COMMAND --help`` import no JAX: only the
+module of the command given is imported (the others get a placeholder parser with
+their one-line help), and the parsers take the library's names from :mod:`._names`.
+As the process's entry point (``argv`` None), ``main`` also sets
+``EQX_ON_ERROR=nan`` (unless set), turns on JAX's persistent compilation cache
+(:mod:`._cache`) and, for ``frisbee sweep``, exposes one host device per core;
 ``main([...])`` called from Python leaves them to the caller.
 """
 

@@ -89,6 +89,35 @@ def writing(default_name=""):
         raise WriteError(f"cannot write {e.filename or default_name}: {e.strerror or e}") from None
 
 
+@contextlib.contextmanager
+def library_errors(ground: bool = False):
+    """Turns a ``ValueError`` of the library (a bad input) into a :class:`CLIError`;
+    with ``ground``, one about the ground hints at ``--no-ground``."""
+    try:
+        yield
+    except ValueError as e:
+        hint = " or switch the ground off (--no-ground)" if ground and "ground" in str(e) else ""
+        raise CLIError(f"{e}{hint}") from None
+
+
+def write_outputs(*outputs) -> list[str]:
+    """Writes each ``(path, write)`` whose path is given, as ``write(path)``; returns
+    the paths written."""
+    written = []
+    with writing():
+        for path, write in outputs:
+            if path is not None:
+                write(path)
+                written.append(str(path))
+    return written
+
+
+def print_written(written: list[str]) -> None:
+    """The summary's ``wrote`` line, if anything was written."""
+    if written:
+        print("wrote        " + ", ".join(written))
+
+
 # The options of every command that name a file (or, for --out, a directory) to write.
 OUTPUT_OPTIONS = ("csv", "json", "plot", "write_markers")
 OUTPUT_DIRECTORY_OPTIONS = ("out",)
@@ -148,38 +177,60 @@ def finite_float(text: str) -> float:
     return value
 
 
-def positive_float(text: str) -> float:
-    value = finite_float(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
-    return value
-
-
-def positive_int(text: str) -> int:
+def _integer(text: str) -> int:
     try:
-        value = int(text)
+        return int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be positive, got {text!r}")
-    return value
 
 
-def non_negative_float(text: str) -> float:
-    value = finite_float(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
+def _checked(parse, ok, need: str):
+    """The argument type ``parse`` that also requires ``ok(value)``."""
+
+    def checked(text: str):
+        value = parse(text)
+        if not ok(value):
+            raise argparse.ArgumentTypeError(f"must be {need}, got {text!r}")
+        return value
+
+    return checked
 
 
-def seed_int(text: str) -> int:
+positive_float = _checked(finite_float, lambda v: v > 0, "positive")
+non_negative_float = _checked(finite_float, lambda v: v >= 0, ">= 0")
+positive_int = _checked(_integer, lambda v: v > 0, "positive")
+seed_int = _checked(_integer, lambda v: v >= 0, ">= 0")
+
+
+def named_float(name: str, text: str) -> float:
+    """:func:`finite_float`, its message prefixed with ``name``."""
     try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
+        return finite_float(text)
+    except argparse.ArgumentTypeError as e:
+        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+
+
+def field_spec(text: str, n: int, form: str, example: str) -> tuple[str, list[str]]:
+    """``NAME=A:B[:...]`` (``n`` parts) over the Throw fields, as ``(name, parts)``."""
+    name, sep, spec = (s.strip() for s in text.partition("="))
+    parts = spec.split(":")
+    if not sep or len(parts) != n:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {form} (e.g. {example})")
+    if name not in THROW_FIELDS:
+        raise argparse.ArgumentTypeError(
+            f"unknown field {name!r}; expected one of {', '.join(THROW_FIELDS)}"
+        )
+    return name, parts
+
+
+def once(pairs, option: str) -> dict:
+    """``{name: value}`` of ``pairs``, a :class:`CLIError` for a name given twice."""
+    out = {}
+    for name, value in pairs:
+        if name in out:
+            raise CLIError(f"argument --{option}: {name} is given twice")
+        out[name] = value
+    return out
 
 
 def add_ground_options(p, ground_help: str) -> None:
@@ -204,13 +255,7 @@ def state_vector(text: str) -> tuple[float, ...]:
             f"expected {len(STATE_NAMES)} comma-separated numbers "
             f"({','.join(STATE_NAMES)}), got {len(parts)}"
         )
-    values = []
-    for name, part in zip(STATE_NAMES, parts, strict=True):
-        try:
-            values.append(finite_float(part))
-        except argparse.ArgumentTypeError as e:
-            raise argparse.ArgumentTypeError(f"{name}: {e}") from None
-    return tuple(values)
+    return tuple(named_float(n, part) for n, part in zip(STATE_NAMES, parts, strict=True))
 
 
 THROW_EXAMPLE = "speed=14,launch_angle=0.1,nose=0.05,roll=0,spin=-60,height=1.0"
@@ -231,10 +276,7 @@ def throw_fields(text: str) -> dict[str, float]:
             )
         if key in values:
             raise argparse.ArgumentTypeError(f"{key} is given twice")
-        try:
-            values[key] = finite_float(value)
-        except argparse.ArgumentTypeError as e:
-            raise argparse.ArgumentTypeError(f"{key}: {e}") from None
+        values[key] = named_float(key, value)
     return values
 
 
@@ -292,12 +334,7 @@ def wind_spec(text: str) -> WindSpec:
     if log:
         parts[2] = parts[2][len("log:") :]
     names = ("speed", "direction", "reference height", "roughness")
-    values = []
-    for name, part in zip(names, parts, strict=False):
-        try:
-            values.append(finite_float(part))
-        except argparse.ArgumentTypeError as e:
-            raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    values = [named_float(n, part) for n, part in zip(names, parts, strict=False)]
     if values[0] < 0:
         raise argparse.ArgumentTypeError(f"speed must be >= 0, got {parts[0]!r}")
     if not log:
@@ -371,9 +408,16 @@ def add_release_options(p, flight_help: str) -> None:
 
 
 def add_model_options(
-    p, *, disc_help: str | None = None, coefficients_help: str | None = None
+    p, *, flight: bool = True, disc_help: str | None = None, coefficients_help: str | None = None
 ) -> None:
-    """The mutually exclusive ``--disc`` / ``--coefficients``."""
+    """The mutually exclusive ``--disc`` / ``--coefficients`` (of a command with or
+    without ``--flight``)."""
+    if not flight:
+        disc_help = disc_help or f"disc preset or coefficients file (default {DEFAULT_DISC})"
+        coefficients_help = coefficients_help or (
+            "paper coefficient set (the bffl8 row) or file; 'reconstructed' is a hypothesis, "
+            "see above"
+        )
     aero = p.add_mutually_exclusive_group()
     aero.add_argument(
         "--disc",
@@ -428,7 +472,9 @@ def add_t_end_option(p, *, default: float | None, help: str) -> None:
     p.add_argument("--t-end", type=positive_float, default=default, metavar="T", help=help)
 
 
-def add_solver_options(p, *, tol: float, dt: float | None = None, dt_help: str = "") -> None:
+def add_solver_options(
+    p, *, tol: float, dt: float | None = None, dt_help: str = "", max_steps=DEFAULT_MAX_STEPS
+) -> None:
     """``--dt`` (when ``dt`` is given), ``--rtol``, ``--atol`` and ``--max-steps``."""
     if dt is not None:
         p.add_argument(
@@ -449,9 +495,9 @@ def add_solver_options(p, *, tol: float, dt: float | None = None, dt_help: str =
     p.add_argument(
         "--max-steps",
         type=positive_int,
-        default=DEFAULT_MAX_STEPS,
+        default=max_steps,
         metavar="N",
-        help=f"solver step budget (default {DEFAULT_MAX_STEPS})",
+        help=f"solver step budget (default {max_steps})",
     )
 
 

@@ -12,11 +12,8 @@ from ._common import (
     wrap,
 )
 from ._names import (
-    COEFFICIENT_NAMES,
     DEFAULT_DISC,
     DISC_PRESET_NAMES,
-    GENERAL_COEFFICIENT_NAMES,
-    OPTIONS,
     OUTCOME_ALIASES,
     STATE_NAMES,
 )
@@ -85,12 +82,8 @@ Which disc (mutually exclusive):
                         term scaled by sqrt(d/g)).  It reproduces most section-4 numbers;
                         nothing else confirms it.
                         PATH.json: a coefficients file (with the Table 2 disc).
-  A coefficients file is a JSON object with either the paper's eight keys
-  {" ".join(COEFFICIENT_NAMES)} (Table 1 units) and optionally
-  "spin_scale", or the full general set (those plus {" ".join(GENERAL_COEFFICIENT_NAMES)} and
-  optionally the options {", ".join(OPTIONS)}).
-  'frisbee discs --help' explains every key and the disc file format; 'frisbee discs
-  --json PATH' writes every preset as a disc file.
+  'frisbee discs --help' explains the coefficients file, every key and the disc file;
+  'frisbee discs --json PATH' writes every preset as a disc file.
 """
 
 

@@ -8,6 +8,7 @@ the flight) together with its coefficient values, so that ``fit`` rebuilds the s
 model object and can check that the values still agree.
 """
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -31,13 +32,9 @@ def coefficient_values(coefficients) -> dict[str, float]:
 
 def synth_record(args, rel, model, env, markers, *, duration: float, ground: bool) -> dict:
     """The record of a ``frisbee synth`` run (JSON-ready)."""
-    from .. import STATE_NAMES
+    from ..state import STATE_NAMES
 
-    wind = None
-    if args.wind is not None:
-        w = args.wind
-        wind = {"speed": w.speed, "direction_deg": w.direction_deg,
-                "ref_height": w.ref_height, "roughness": w.roughness}  # fmt: skip
+    wind = None if args.wind is None else dataclasses.asdict(args.wind)
     files = {}
     for option in ("disc", "coefficients"):
         spec = getattr(args, option)

@@ -147,6 +147,7 @@ class Release:
     flight_mode: bool  # --flight given, or no release at all
     flight_name: str  # the flight of --flight (DEFAULT_FLIGHT without it)
     label: str  # for the header line
+    ground: bool  # --ground / --no-ground, by default on without --flight
 
 
 def release(args) -> Release:
@@ -170,7 +171,27 @@ def release(args) -> Release:
         label = f"flight {flight_name}"
     if args.flight is not None and (args.state is not None or args.throw is not None):
         label += f" (flight {flight_name} otherwise)"
-    return Release(state0, throw, flight_mode, flight_name, label)
+    ground = getattr(args, "ground", None)
+    ground = (not flight_mode) if ground is None else ground
+    return Release(state0, throw, flight_mode, flight_name, label, ground)
+
+
+def resolve(args) -> tuple[Release, Aero, Environment, list[str]]:
+    """The release, model and environment of a command with ``--flight`` and the
+    summary lines that describe them."""
+    rel = release(args)
+    model = aero(args, rel.flight_name, rel.flight_mode)
+    env, lines = environment(args)
+    return rel, model, env, context_lines(args, model, lines, rel)
+
+
+def context_lines(args, model: Aero, environment_lines, rel: Release | None = None) -> list[str]:
+    """The summary lines of the release (a --throw), the model, the wind and the air."""
+    wind = []
+    if args.wind is not None:
+        wind = [wind_line(args.wind, rel.state0) if rel else f"wind         {args.wind.describe()}"]
+    throw = [release_line(rel.throw)] if rel is not None and rel.throw is not None else []
+    return [*throw, *model.lines, *wind, *environment_lines]
 
 
 def release_line(throw: Throw) -> str:

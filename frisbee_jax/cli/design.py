@@ -19,16 +19,21 @@ from ._common import (
     add_environment_options,
     add_model_options,
     add_quiet_option,
+    add_solver_options,
     add_t_end_option,
-    check_plot_path,
+    field_spec,
     finite_float,
+    library_errors,
+    named_float,
     non_negative_float,
+    once,
     positive_float,
     positive_int,
+    print_written,
     show_progress,
     throw_fields,
     wrap,
-    writing,
+    write_outputs,
 )
 from ._design import (
     DEFAULT_MAX_STEPS,
@@ -95,7 +100,7 @@ Design variables (Throw fields; see 'frisbee simulate --help' for their meaning)
 Budget: --starts N starts (default {DEFAULT_STARTS}) of at most --steps N steps (default
 {DEFAULT_STEPS}; it stops earlier once no start improves), --seed S for the starts and the
 random search.  The first step compiles the reverse-mode solve: about a minute on two
-cores.  Progress goes to stderr when it is a terminal, unless --quiet.
+cores.
 
 Outputs (written atomically):
   --json PATH           {{"objective", "value", "loss", "throw": {{field: value}},
@@ -114,18 +119,8 @@ written) or an unwritable file; 2 bad arguments or inputs.
 
 def bounds_spec(text: str) -> tuple[str, tuple[float, float]]:
     """``NAME=LO:HI`` as ``(name, (lo, hi))``."""
-    name, sep, spec = (s.strip() for s in text.partition("="))
-    parts = spec.split(":")
-    if not sep or len(parts) != 2:
-        raise argparse.ArgumentTypeError(f"{text!r} is not NAME=LO:HI (e.g. speed=10:25)")
-    if name not in THROW_FIELDS:
-        raise argparse.ArgumentTypeError(
-            f"unknown field {name!r}; expected one of {', '.join(THROW_FIELDS)}"
-        )
-    try:
-        lo, hi = finite_float(parts[0]), finite_float(parts[1])
-    except argparse.ArgumentTypeError as e:
-        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    name, parts = field_spec(text, 2, "NAME=LO:HI", "speed=10:25")
+    lo, hi = named_float(name, parts[0]), named_float(name, parts[1])
     if not lo < hi:
         raise argparse.ArgumentTypeError(f"{name}: LO must be below HI, got {lo:g}:{hi:g}")
     return name, (lo, hi)
@@ -175,12 +170,7 @@ def add(subparsers) -> None:
         "--bounds", action="append", type=bounds_spec, metavar="NAME=LO:HI",
         help="bounds of a free field (repeatable)",
     )  # fmt: skip
-    add_model_options(
-        p,
-        disc_help=f"disc preset or coefficients file (default {DEFAULT_DISC})",
-        coefficients_help="paper coefficient set (the bffl8 row) or file; "
-        "'reconstructed' is a hypothesis, see above",
-    )
+    add_model_options(p, flight=False)
     add_environment_options(p)
     budget = p.add_argument_group("budget and solver")
     budget.add_argument(
@@ -193,19 +183,8 @@ def add(subparsers) -> None:
     )  # fmt: skip
     budget.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (0)")
     add_t_end_option(budget, default=T_END, help=f"latest landing time [s] (default {T_END:g})")
-    budget.add_argument(
-        "--dt", type=positive_float, default=DEFAULT_DT, metavar="DT",
-        help=f"output grid of the objectives [s] (default {DEFAULT_DT:g})",
-    )  # fmt: skip
-    for name, kind in (("rtol", "relative"), ("atol", "absolute")):
-        budget.add_argument(
-            f"--{name}", type=positive_float, default=DEFAULT_TOL, metavar=name[0].upper(),
-            help=f"{kind} tolerance of the solver (default {DEFAULT_TOL:g})",
-        )  # fmt: skip
-    budget.add_argument(
-        "--max-steps", type=positive_int, default=DEFAULT_MAX_STEPS, metavar="N",
-        help=f"solver step budget per flight (default {DEFAULT_MAX_STEPS})",
-    )  # fmt: skip
+    add_solver_options(budget, tol=DEFAULT_TOL, dt=DEFAULT_DT, max_steps=DEFAULT_MAX_STEPS,
+                       dt_help="output grid of the objectives [s]")  # fmt: skip
     p.add_argument("--json", type=Path, required=True, metavar="PATH", help="the result")
     p.add_argument("--plot", type=Path, metavar="PATH", help="a figure (.png/.pdf/.svg)")
     p.add_argument("--degrees", action="store_true", help="angles in the figure in degrees")
@@ -245,26 +224,14 @@ def build_objective(args):
 
 def design_variables(args) -> tuple[tuple[str, ...], dict, dict]:
     """``(free, fixed, bounds)`` of ``--free``, ``--fix`` and ``--bounds``, checked."""
-    fixed: dict[str, float] = {}
-    for group in args.fix or ():
-        for name, value in group.items():
-            if name in fixed:
-                raise CLIError(f"argument --fix: {name} is given twice")
-            fixed[name] = value
-    bounds: dict[str, tuple[float, float]] = {}
-    for name, lohi in args.bounds or ():
-        if name in bounds:
-            raise CLIError(f"argument --bounds: {name} is given twice")
-        bounds[name] = lohi
-    if args.free is not None:
-        free = args.free
-        both = [n for n in free if n in fixed]
-        if both:
-            raise CLIError(
-                f"argument --fix: {', '.join(both)} cannot be both free (--free) and fixed"
-            )
-    else:
-        free = tuple(f for f in DESIGN_FIELDS if f not in fixed)
+    from .._checks import rule_error  # the height is the release's z
+
+    fixed = once((kv for group in args.fix or () for kv in group.items()), "fix")
+    bounds = once(args.bounds or (), "bounds")
+    free = args.free if args.free is not None else tuple(f for f in DESIGN_FIELDS if f not in fixed)
+    both = [n for n in free if n in fixed]
+    if args.free is not None and both:
+        raise CLIError(f"argument --fix: {', '.join(both)} cannot be both free (--free) and fixed")
     if not free:
         raise CLIError("argument --fix: nothing to design: every design field is fixed")
     for name in bounds:
@@ -275,12 +242,9 @@ def design_variables(args) -> tuple[tuple[str, ...], dict, dict]:
             raise CLIError(
                 f"argument --free: {name} has no default bounds; give --bounds {name}=LO:HI"
             )
-    from .._checks import rule_error  # the height is the release's z
-
-    lowest = {"--fix: height": fixed.get("height"), "--bounds: height LO": None}
-    if "height" in bounds:
-        lowest["--bounds: height LO"] = bounds["height"][0]
+    lowest = {"--fix: height": fixed.get("height"), "--bounds: height LO": bounds.get("height")}
     for what, z in lowest.items():
+        z = z[0] if isinstance(z, tuple) else z
         why = None if z is None else rule_error("release_above_ground", z=z)
         if why is not None:
             raise CLIError(f"argument {what}: {why}")
@@ -306,12 +270,10 @@ def design_throw(*args, **kwargs):
 
 
 def run(args) -> int:
-    from .. import save_figure
     from ..io import json_safe, write_json
-    from ..plot import plot_design
-    from ._resolve import aero, environment
+    from ..plot import plot_design, save_figure
+    from ._resolve import aero, context_lines, environment
 
-    check_plot_path(args.plot)
     objective = build_objective(args)
     free, fixed, bounds = design_variables(args)
     model = aero(args)
@@ -327,56 +289,45 @@ def run(args) -> int:
             flush=True,
         )
     show, done = progress_printer(objective, args.steps, show_progress(args))
+    solver = dict(t_end=args.t_end, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps)
     try:
-        result = design_throw(
-            objective, model.coefficients, model.disc, env,
-            free=free, fixed=fixed, bounds=bounds, starts=args.starts, steps=args.steps,
-            seed=args.seed, dt=args.dt, t_end=args.t_end, rtol=args.rtol, atol=args.atol,
-            max_steps=args.max_steps, progress=show,
-        )  # fmt: skip
-    except ValueError as e:
-        raise CLIError(str(e)) from None
+        with library_errors():
+            result = design_throw(
+                objective, model.coefficients, model.disc, env, free=free, fixed=fixed,
+                bounds=bounds, starts=args.starts, steps=args.steps, seed=args.seed, dt=args.dt,
+                progress=show, **solver,
+            )  # fmt: skip
     finally:
         done()
     ok = result.throw is not None
-    trajectory = None
-    if ok and args.plot is not None:
-        trajectory = designed_flight(
-            result, model.coefficients, model.disc, env,
-            t_end=args.t_end, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
-        )  # fmt: skip
 
-    written = []
-    with writing():
-        write_json(args.json, json_safe(result.as_json()))
-        written.append(str(args.json))
-        if args.plot is not None:
-            title = f"{PROG} design {objective.name}: {model.label}"
-            fig = plot_design(
-                result, objective, trajectory, title=title, degrees=args.degrees,
-                environment=env,
-            )  # fmt: skip
-            save_figure(fig, args.plot)
-            written.append(str(args.plot))
+    def figure(path):
+        flight = None
+        if ok:
+            flight = designed_flight(result, model.coefficients, model.disc, env, **solver)
+        title = f"{PROG} design {objective.name}: {model.label}"
+        fig = plot_design(result, objective, flight, title=title, degrees=args.degrees,
+                          environment=env)  # fmt: skip
+        save_figure(fig, path)
 
+    written = write_outputs(
+        (args.json, lambda path: write_json(path, json_safe(result.as_json()))),
+        (args.plot, figure),
+    )
+    variables = f"{objective.name}; {_describe_variables(free, fixed, bounds)}"
     lines = [
-        wrap("design       ", f"{objective.name}; {_describe_variables(free, fixed, bounds)}",
-             width=SUMMARY_WIDTH),
+        wrap("design       ", variables, width=SUMMARY_WIDTH),
         f"model        {model.label}; dt {args.dt:g} s, t_end {args.t_end:g} s; "
         f"rtol {args.rtol:g}, atol {args.atol:g}; seed {args.seed}",
-        *model.lines,
-        *([f"wind         {args.wind.describe()}"] if args.wind is not None else []),
-        *environment_lines,
+        *context_lines(args, model, environment_lines),
         *design_lines(result, objective, args.starts, args.steps),
-    ]  # fmt: skip
+    ]
     if args.coefficients == "reconstructed":
         lines.append(wrap("note: ", RECONSTRUCTED_NOTE, indent=6, width=SUMMARY_WIDTH))
-    lines += [
-        f"time         {result.seconds:.1f} s for the design, "
-        f"{time.perf_counter() - start:.1f} s in all",
-        "wrote        " + ", ".join(written),
-    ]
+    lines.append(f"time         {result.seconds:.1f} s for the design, "
+                 f"{time.perf_counter() - start:.1f} s in all")  # fmt: skip
     print("\n".join(lines))
+    print_written(written)
     if not ok:
         print(f"{PROG}: design failed: {result.status}", file=sys.stderr)
         return 1

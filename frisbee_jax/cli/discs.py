@@ -2,13 +2,12 @@
 the disc file and the coefficients file; ``--plot`` draws coefficient curves."""
 
 import json
-import math
 from pathlib import Path
 
 from ._common import (
     Formatter,
     wrap,
-    writing,
+    write_outputs,
 )
 from ._names import (
     ALL_COEFFICIENT_NAMES,
@@ -140,61 +139,11 @@ def add(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-def _table_lines(c) -> list[str]:
-    deg = [round(math.degrees(a), 6) for a in c.alpha]
-    rates = "  ".join(f"{n} {float(getattr(c, n)):.6g}" for n in ("C_Rr", "C_Rp", "C_Mq", "C_Nr"))
-    roll = c.roll_table
-    lines = [
-        f"  tables        C_L C_D C_M at {len(deg)} angles, {deg[0]:g}...{deg[-1]:g} deg",
-        f"  rates         {rates}",
-    ]
-    if roll is not None:
-        lines.append(
-            f"                C_R(alpha, J) at {len(roll.alpha)} angles "
-            f"({math.degrees(roll.alpha[0]):g}...{math.degrees(roll.alpha[-1]):g} deg) "
-            f"x {len(roll.advance_ratio)} advance ratios (0...{roll.advance_ratio[-1]:g})"
-        )
-    return lines
-
-
-def _preset_lines(preset) -> list[str]:
-    c, disc = preset.coefficients, preset.disc
-    default = " (default without --flight)" if preset.name == DEFAULT_DISC else ""
-    disc_line = (
-        f"  disc          m {float(disc.mass):g} kg, I_a {float(disc.I_axial):g} kg m^2, "
-        f"I_d {float(disc.I_diametral):g} kg m^2, d {float(disc.diameter):g} m, "
-        f"A {float(disc.area):g} m^2"
-    )
-    head = [
-        f"{preset.name}{default}",
-        wrap("  source        ", preset.source),
-        *([wrap("  notes         ", preset.notes)] if preset.notes else []),
-    ]
-    if not hasattr(c, "C_lo"):  # a table disc
-        return [*head, *_table_lines(c), disc_line]
-    values = c.as_dict()
-    paper = "  ".join(f"{n} {values[n]:.6g}" for n in COEFFICIENT_NAMES[:4])
-    paper2 = "  ".join(f"{n} {values[n]:.6g}" for n in COEFFICIENT_NAMES[4:])
-    general = "  ".join(f"{n} {values[n]:.6g}" for n in GENERAL_COEFFICIENT_NAMES)
-    options = "  ".join(f"{n} {v}" for n, v in c.options().items())
-    default = " (default without --flight)" if preset.name == DEFAULT_DISC else ""
-    return [
-        f"{preset.name}{default}",
-        wrap("  source        ", preset.source),
-        *([wrap("  notes         ", preset.notes)] if preset.notes else []),
-        f"  coefficients  {paper}",
-        f"                {paper2}",
-        f"                {general}",
-        f"  options       {options}",
-        f"  disc          m {float(disc.mass):g} kg, I_a {float(disc.I_axial):g} kg m^2, "
-        f"I_d {float(disc.I_diametral):g} kg m^2, d {float(disc.diameter):g} m, "
-        f"A {float(disc.area):g} m^2",
-    ]
-
-
 def run(args) -> int:
-    from .. import disc_preset, disc_to_json, plot_coefficients, save_figure
+    from .._plot_discs import plot_coefficients
+    from ..discs import disc_preset, disc_to_json
     from ..io import write_json
+    from ..plot import save_figure
     from ._resolve import load_disc_spec
 
     presets = [disc_preset(name) for name in DISC_PRESET_NAMES]
@@ -205,15 +154,14 @@ def run(args) -> int:
         ]
     lines = []
     for preset in chosen:
-        lines += [*_preset_lines(preset), ""]
+        head, *rest = preset.summary_lines()
+        lines += [head + (" (default without --flight)" if head == DEFAULT_DISC else ""), *rest, ""]
     print("\n".join(lines[:-1]))
-    if args.json is not None:
-        with writing():
-            write_json(args.json, {p.name: disc_to_json(p) for p in presets})
-        print(f"wrote {args.json}")
-    if args.plot is not None:
-        fig = plot_coefficients(chosen, title="coefficient curves")
-        with writing():
-            save_figure(fig, args.plot)
-        print(f"wrote {args.plot}")
+    for path, write in (
+        (args.json, lambda path: write_json(path, {p.name: disc_to_json(p) for p in presets})),
+        (args.plot, lambda path: save_figure(plot_coefficients(chosen, title="coefficient curves"),
+                                             path)),
+    ):  # fmt: skip
+        if write_outputs((path, write)):
+            print(f"wrote {path}")
     return 0

@@ -29,13 +29,14 @@ from ._common import (
     add_model_options,
     add_quiet_option,
     add_solver_options,
-    check_plot_path,
+    library_errors,
     markers_from,
     non_negative_float,
     one_line,
     positive_int,
+    print_written,
     progress_bar,
-    writing,
+    write_outputs,
 )
 from ._help import ENVIRONMENT_HELP, MARKERS_HELP, RECONSTRUCTED_NOTE
 from ._names import TABLE_PARAMETER_NAMES
@@ -96,8 +97,7 @@ Outputs (written atomically; parent directories are created):
                (as the paper's Fig. 3) and the residuals of all flights end to end
                (Fig. 4); .png, .pdf or .svg.
 
-Progress (the LM steps, the RMS residual, the time left of the step budget) goes to
-stderr when it is a terminal, unless --quiet.  A fit that does not succeed says so: its
+A fit that does not succeed says so: its
 status in the table and the JSON, "fit failed" in the figure's title, and exit status 1.
 
 Exit status: 0 success; 1 the fit did not succeed (the files are still written) or an
@@ -287,7 +287,6 @@ def run(args) -> int:
 
     from ._record import coefficient_values, environment_from, model_args
 
-    check_plot_path(args.plot)
     markers, markers_label = markers_from(args.markers)
     record = _recorded_setup(args)
     notes = []
@@ -331,45 +330,25 @@ def run(args) -> int:
     if model.label.endswith("reconstructed (bffl8 row)") or args.coefficients == "reconstructed":
         lines.append("note: " + RECONSTRUCTED_NOTE)
     print("\n".join(lines), flush=True)
-    try:
-        with progress_bar(args, args.max_lm_steps, "fit", "LM step") as bar:
+    with library_errors(), progress_bar(args, args.max_lm_steps, "fit", "LM step") as bar:
 
-            def show(step, accepted, rms):
-                bar.set(step + 1, f"RMS {rms:.4g} m, {accepted} accepted")
+        def show(step, accepted, rms):
+            bar.set(step + 1, f"RMS {rms:.4g} m, {accepted} accepted")
 
-            result = fit(
-                flights,
-                markers,
-                start,
-                free=args.free,
-                disc=model.disc,
-                environment=env,
-                rtol=args.rtol,
-                atol=args.atol,
-                max_steps=args.max_steps,
-                max_steps_lm=args.max_lm_steps,
-                progress=False if bar is None else show,
-            )
-    except ValueError as e:
-        raise CLIError(str(e)) from None
-    failed = result.status != "successful"
+        result = fit(
+            flights, markers, start, free=args.free, disc=model.disc, environment=env,
+            rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
+            max_steps_lm=args.max_lm_steps, progress=False if bar is None else show,
+        )  # fmt: skip
     print("\n".join(["", *_table(result, start, args.flights, truth)]))
 
-    written = []
-    with writing():
-        if args.json is not None:
-            write_json(args.json, result.as_json())
-            written.append(str(args.json))
-        if args.plot is not None:
-            title = f"{PROG} fit: {header}"  # plot_fit adds "fit failed: ..." to a failure
-            save_figure(plot_fit(flights, result, args.flights, title=title), args.plot)
-            written.append(str(args.plot))
-    if written:
-        print("wrote        " + ", ".join(written))
-    if failed:
+    title = f"{PROG} fit: {header}"  # plot_fit adds "fit failed: ..." to a failure
+    print_written(write_outputs(
+        (args.json, lambda path: write_json(path, result.as_json())),
+        (args.plot, lambda path: save_figure(plot_fit(flights, result, args.flights, title=title),
+                                             path)),
+    ))  # fmt: skip
+    if result.status != "successful":
         print(f"{PROG}: fit failed: {result.status}", file=sys.stderr)
         return 1
     return 0
-
-
-add_parser = add  # the name some callers use

@@ -11,7 +11,6 @@ from ._common import (
     DEFAULT_TOL,
     OUTCOME_CHOICES,
     PROG,
-    CLIError,
     Formatter,
     add_environment_options,
     add_model_options,
@@ -19,10 +18,12 @@ from ._common import (
     add_release_options,
     add_solver_options,
     add_t_end_option,
+    library_errors,
     outcome_name,
+    print_written,
     progress_bar,
     wrap,
-    writing,
+    write_outputs,
 )
 from ._help import (
     ENVIRONMENT_HELP,
@@ -126,35 +127,27 @@ def _table(title, names, values, units, gradient, elasticity) -> list[str]:
 
 
 def run(args) -> int:
-    from .. import sensitivity
     from ..io import json_safe, write_json
-    from ._resolve import aero, environment, release, release_line, wind_line
+    from ..sensitivity import sensitivity
+    from ..simulation import Status
+    from ._resolve import resolve
 
-    rel = release(args)
-    model = aero(args, rel.flight_name, rel.flight_mode)
-    env, environment_lines = environment(args)
+    rel, model, env, context = resolve(args)
     settings = dict(t_end=args.t_end, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps)
     inputs = (args.of, rel.state0, model.coefficients, model.disc, env)
-    try:
-        with progress_bar(args, 2 if args.relative else 1, "sensitivity", "gradient") as bar:
-            grad = sensitivity(*inputs, **settings)
-            if bar is not None:
-                bar.set(1)
-            # Same shapes: the second call reuses the compiled gradient.
-            rela = sensitivity(*inputs, relative=True, **settings) if args.relative else None
-            if bar is not None and rela is not None:
-                bar.set(2)
-    except ValueError as e:
-        raise CLIError(str(e)) from None
+    with library_errors(), progress_bar(args, 1 + args.relative, "sensitivity", "gradient") as bar:
+        grad = sensitivity(*inputs, **settings)
+        if bar is not None:
+            bar.set(1)
+        # Same shapes: the second call reuses the compiled gradient.
+        rela = sensitivity(*inputs, relative=True, **settings) if args.relative else None
+        if bar is not None and rela is not None:
+            bar.set(2)
 
     field, unit = grad.outcome, OUTCOME_UNITS.get(grad.outcome, "")
-    header = f"{rel.label}; {model.label}; ground on; t_end {args.t_end:g} s"
     lines = [
-        header,
-        *([release_line(rel.throw)] if rel.throw is not None else []),
-        *model.lines,
-        *([wind_line(args.wind, rel.state0)] if args.wind is not None else []),
-        *environment_lines,
+        f"{rel.label}; {model.label}; ground on; t_end {args.t_end:g} s",
+        *context,
         f"status       {grad.status}",
         f"{field:<12} {float(grad.value):.6g} {unit}",
         "",
@@ -162,29 +155,23 @@ def run(args) -> int:
         + ("; elasticities (p/f) df/dp [-]" if rela else ""),
     ]
     state_values = dict(zip(STATE_NAMES, map(float, rel.state0), strict=True))
-    coefficient_values = model.coefficients.as_dict()
     el_state = rela.state_dict() if rela else None
     el_coef = rela.coefficients_dict() if rela else None
     lines += _table("state", STATE_NAMES, state_values, STATE_UNITS, grad.state_dict(), el_state)
     names = tuple(model.coefficients.parameter_names)  # a linear or a table disc's
-    lines += _table("coefficient", names, coefficient_values, {}, grad.coefficients_dict(), el_coef)
+    values = model.coefficients.as_dict()
+    lines += _table("coefficient", names, values, {}, grad.coefficients_dict(), el_coef)
     if rela:
-        defined = {**el_state, **el_coef}
-        ranked = sorted(
-            ((n, e) for n, e in defined.items() if e is not None), key=lambda ne: -abs(ne[1])
-        )
-        lines.append("largest      " + ", ".join(f"{n} {e:+.3g}" for n, e in ranked[:N_LARGEST]))
+        defined = [(n, e) for n, e in {**el_state, **el_coef}.items() if e is not None]
+        ranked = sorted(defined, key=lambda ne: -abs(ne[1]))[:N_LARGEST]
+        lines.append("largest      " + ", ".join(f"{n} {e:+.3g}" for n, e in ranked))
     if args.coefficients == "reconstructed":
         lines.append("note: " + RECONSTRUCTED_NOTE)
     print("\n".join(lines))
 
-    if args.json is not None:
-        with writing():
-            write_json(args.json, json_safe((rela or grad).as_json()))
-        print(f"wrote        {args.json}")
+    write = lambda path: write_json(path, json_safe((rela or grad).as_json()))  # noqa: E731
+    print_written(write_outputs((args.json, write)))
     if grad.status != "landed":
-        from ..simulation import Status
-
         why = Status.from_label(grad.status).message
         print(f"{PROG}: solve failed: {grad.status}: {why}", file=sys.stderr)
         return 1

@@ -21,8 +21,9 @@ from ._common import (
     add_release_options,
     add_solver_options,
     add_t_end_option,
-    check_plot_path,
-    writing,
+    library_errors,
+    print_written,
+    write_outputs,
 )
 from ._help import (
     ENVIRONMENT_HELP,
@@ -92,120 +93,57 @@ def add(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-def _omega3(y) -> float:
-    # The spin rate about the disc axis, phi' sin(theta) + gamma' (the Throw's spin),
-    # in NumPy: a few numbers, not worth compiling programs for.
-    import numpy as np
-
-    s = dict(zip(STATE_NAMES, np.asarray(y, float).tolist(), strict=True))
-    return s["phi_dot"] * math.sin(s["theta"]) + s["gamma_dot"]
-
-
-def _summary_lines(trajectory, state0, header: str) -> list[str]:
-    import numpy as np
-
-    y0 = [float(v) for v in np.asarray(state0)]
-    yf = [float(v) for v in np.asarray(trajectory.y_final)]
-    s0, sf = dict(zip(STATE_NAMES, y0, strict=True)), dict(zip(STATE_NAMES, yf, strict=True))
-    lines = [
-        header,
-        f"status       {trajectory.status_name} at t = {float(trajectory.t_final):.4g} s "
-        f"({int(trajectory.n_steps)} solver steps)",
-    ]
-    if bool(trajectory.landed):
-        lines.append(f"landing      x = {sf['x']:.4f} m, y = {sf['y']:.4f} m")
-    else:
-        lines.append(f"final point  x = {sf['x']:.4f} m, y = {sf['y']:.4f} m, z = {sf['z']:.4f} m")
-    lines += [
-        f"x travel     {sf['x'] - s0['x']:.4f} m (y drift {sf['y'] - s0['y']:.4f} m)",
-        f"drop         {s0['z'] - sf['z']:.4f} m (z {s0['z']:.4f} -> {sf['z']:.4f} m)",
-        f"spin         gamma_dot {s0['gamma_dot']:.4g} -> {sf['gamma_dot']:.4g} rad/s "
-        f"(spin rate omega3 {_omega3(y0):.4g} -> {_omega3(yf):.4g} rad/s)",
-        f"final angles phi = {sf['phi']:.4f} rad, theta = {sf['theta']:.4f} rad",
-    ]
-    return lines
-
-
 def run(args) -> int:
-    from .. import paper_flight, simulate
-    from ._resolve import aero, environment, release, release_line, wind_line
+    from ..presets import paper_flight
+    from ..simulation import Status, simulate
+    from ._resolve import resolve
 
-    rel = release(args)
-    flight = paper_flight(rel.flight_name)
-    model = aero(args, rel.flight_name, rel.flight_mode)
-    env, environment_lines = environment(args)
-    ground = (not rel.flight_mode) if args.ground is None else args.ground
+    rel, model, env, context = resolve(args)
+    ground = rel.ground
     if args.t_end is not None:
         t_end = args.t_end
     else:
-        t_end = flight.duration if rel.flight_mode else FREE_T_END
+        t_end = paper_flight(rel.flight_name).duration if rel.flight_mode else FREE_T_END
     n_rows = math.floor(t_end / args.dt) + 1
     if n_rows > MAX_OUTPUT_ROWS:
         raise CLIError(
             f"argument --dt: {args.dt:g} s gives {n_rows} output rows over {t_end:g} s; "
             f"at most {MAX_OUTPUT_ROWS} are allowed"
         )
-    check_plot_path(args.plot)
-
-    try:
+    with library_errors(ground):
         trajectory = simulate(
-            rel.state0,
-            model.coefficients,
-            model.disc,
-            env,
-            t_end=t_end,
-            dt=args.dt,
-            ground=ground,
-            rtol=args.rtol,
-            atol=args.atol,
-            max_steps=args.max_steps,
-        )
-    except ValueError as e:
-        hint = " or switch the ground off (--no-ground)" if ground and "ground" in str(e) else ""
-        raise CLIError(f"{e}{hint}") from None
+            rel.state0, model.coefficients, model.disc, env, t_end=t_end, dt=args.dt,
+            ground=ground, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
+        )  # fmt: skip
 
-    header = f"{rel.label}; {model.label}; ground {'on' if ground else 'off'}; t_end {t_end:g} s"
-    lines = _summary_lines(trajectory, rel.state0, header)
-    lines[1:1] = [
-        *([release_line(rel.throw)] if rel.throw is not None else []),
-        *model.lines,
-        *([wind_line(args.wind, rel.state0)] if args.wind is not None else []),
-        *environment_lines,
-    ]
+    on_off = f"ground {'on' if ground else 'off'}"
+    lines = [f"{rel.label}; {model.label}; {on_off}; t_end {t_end:g} s", *context]
+    lines += trajectory.summary_lines(rel.state0)
     if args.coefficients == "reconstructed":
         lines.append("note: " + RECONSTRUCTED_NOTE)
     print("\n".join(lines))
 
     # The figure's title names what is not in its release line (which it adds).
-    what = [rel.label] if rel.flight_mode else []
-    title = "; ".join([*what, model.label, f"ground {'on' if ground else 'off'}"])
-    _write_outputs(args, trajectory, title=f"{PROG} simulate: {title}", ground=ground, env=env)
+    title = "; ".join([*([rel.label] if rel.flight_mode else []), model.label, on_off])
+    print_written(_write_outputs(args, trajectory, f"{PROG} simulate: {title}", env, ground))
     if not trajectory.succeeded:
-        from ..simulation import Status
-
         status = Status(int(trajectory.status))
         print(f"{PROG}: solve failed: {status.label}: {status.message}", file=sys.stderr)
         return 1
     return 0
 
 
-def _write_outputs(args, trajectory, *, title: str, ground: bool, env) -> None:
-    from .. import plot_flight, save_figure
+def _write_outputs(args, trajectory, title: str, env, ground: bool) -> list[str]:
     from ..io import trajectory_summary, write_csv, write_json
+    from ..plot import plot_flight, save_figure
 
-    written = []
-    with writing():
-        if args.csv is not None:
-            write_csv(args.csv, trajectory.rows())
-            written.append(str(args.csv))
-        if args.json is not None:
-            write_json(args.json, trajectory_summary(trajectory))
-            written.append(str(args.json))
-        if args.plot is not None:
-            fig = plot_flight(
-                trajectory, title=title, ground=ground, degrees=args.degrees, environment=env
-            )
-            save_figure(fig, args.plot)
-            written.append(str(args.plot))
-    if written:
-        print("wrote        " + ", ".join(written))
+    def figure(path):
+        fig = plot_flight(trajectory, title=title, ground=ground, degrees=args.degrees,
+                          environment=env)  # fmt: skip
+        save_figure(fig, path)
+
+    return write_outputs(
+        (args.csv, lambda path: write_csv(path, trajectory.rows())),
+        (args.json, lambda path: write_json(path, trajectory_summary(trajectory))),
+        (args.plot, figure),
+    )

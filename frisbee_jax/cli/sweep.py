@@ -13,6 +13,7 @@ from .._defaults import THROUGHPUT
 from ._common import (
     OUTCOME_CHOICES,
     PROG,
+    SUMMARY_WIDTH,
     THROW_DEFAULTS,
     CLIError,
     Formatter,
@@ -21,13 +22,16 @@ from ._common import (
     add_quiet_option,
     add_solver_options,
     add_t_end_option,
-    check_plot_path,
-    finite_float,
+    field_spec,
+    library_errors,
+    named_float,
+    once,
     outcome_name,
     positive_int,
     show_progress,
     throw_fields,
     wrap,
+    write_outputs,
     writing,
 )
 from ._help import (
@@ -100,9 +104,6 @@ never overwritten.
 a heat map with two varied fields (N > 1; other cells masked, the best marked), a line with
 one, otherwise a histogram.  The summary names the best throw (largest --of that landed).
 
-Progress (a count of the throws done and the time left) goes to stderr when it is a
-terminal, unless --quiet.
-
 Exit status: 0 success, also when some throws did not land or failed (they are marked per
 row and counted); 1 an unwritable file; 2 bad arguments or inputs; 130 interrupted (the
 finished throws are kept for --resume).
@@ -115,18 +116,8 @@ def vary_spec(text: str) -> "tuple[str, np.ndarray]":
     """``NAME=START:STOP:N`` as ``(name, numpy.linspace(START, STOP, N))``."""
     import numpy as np
 
-    name, sep, spec = (s.strip() for s in text.partition("="))
-    parts = spec.split(":")
-    if not sep or len(parts) != 3:
-        raise argparse.ArgumentTypeError(f"{text!r} is not {_VARY_FORM} (e.g. speed=10:16:3)")
-    if name not in THROW_FIELDS:
-        raise argparse.ArgumentTypeError(
-            f"unknown field {name!r}; expected one of {', '.join(THROW_FIELDS)}"
-        )
-    try:
-        start, stop = finite_float(parts[0]), finite_float(parts[1])
-    except argparse.ArgumentTypeError as e:
-        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
+    name, parts = field_spec(text, 3, _VARY_FORM, "speed=10:16:3")
+    start, stop = named_float(name, parts[0]), named_float(name, parts[1])
     try:
         n = int(parts[2])
     except ValueError:
@@ -157,12 +148,7 @@ def add(subparsers) -> None:
         metavar="NAME=VALUE[,...]",
         help="a Throw field that is not varied (with --vary)",
     )
-    add_model_options(
-        p,
-        disc_help=f"disc preset or coefficients file (default {DEFAULT_DISC})",
-        coefficients_help="paper coefficient set (the bffl8 row) or file; "
-        "'reconstructed' is a hypothesis, see above",
-    )
+    add_model_options(p, flight=False)
     add_environment_options(p)
     p.add_argument("--csv", type=Path, required=True, metavar="PATH", help="the outcomes CSV")
     p.add_argument("--plot", type=Path, metavar="PATH", help="a figure of --of (.png/.pdf/.svg)")
@@ -197,21 +183,13 @@ def _grid(args):
     import jax.numpy as jnp
     import numpy as np
 
-    from .. import Throw
+    from ..throw import Throw
 
-    varied: dict[str, np.ndarray] = {}
-    for name, axis in args.vary:
+    varied = once(args.vary, "vary")
+    fixed = once((kv for group in args.fixed or () for kv in group.items()), "fixed")
+    for name in fixed:
         if name in varied:
-            raise CLIError(f"argument --vary: {name} is given twice")
-        varied[name] = axis
-    fixed: dict[str, float] = {}
-    for group in args.fixed or ():
-        for name, value in group.items():
-            if name in fixed:
-                raise CLIError(f"argument --fixed: {name} is given twice")
-            if name in varied:
-                raise CLIError(f"argument --fixed: {name} is also varied (--vary {name}=...)")
-            fixed[name] = value
+            raise CLIError(f"argument --fixed: {name} is also varied (--vary {name}=...)")
     n = math.prod(len(axis) for axis in varied.values())
     if n > MAX_THROWS:
         raise CLIError(f"argument --vary: the grid has {n} throws; at most {MAX_THROWS} allowed")
@@ -240,16 +218,6 @@ def _states(path: Path):
     if len(states) > MAX_THROWS:
         raise CLIError(f"states file {str(path)!r}: {len(states)} rows; at most {MAX_THROWS}")
     return states, dict(zip(STATE_NAMES, states.T, strict=True))
-
-
-def _best(result, field):
-    """Index of the landed throw with the largest ``field``, or None."""
-    import numpy as np
-
-    values = np.where(result.landed, getattr(result.outcomes, field), -np.inf)
-    if not result.landed.any():
-        return None
-    return int(np.argmax(values))
 
 
 def _fingerprint(header, inputs, model, env, args, chunk_size: int, n_devices: int):
@@ -294,29 +262,28 @@ def run(args) -> int:
     import jax
     import numpy as np
 
-    from .. import Status, save_figure, sweep
     from .._resumable import ChunkedTable
     from ..outcomes import Outcomes
-    from ..plot import plot_sweep
-    from ._resolve import aero, environment
+    from ..plot import plot_sweep, save_figure
+    from ..simulation import Status
+    from ..sweep import sweep
+    from ._resolve import aero, context_lines, environment
 
     if args.states is not None and args.fixed:
         raise CLIError("argument --fixed: not allowed with argument --states")
-    check_plot_path(args.plot)
     model = aero(args)
     env, environment_lines = environment(args)
     if args.states is not None:
         releases, columns = _states(args.states)
         varied = None
         what = f"states from {args.states}"
+    elif len(args.vary) == 1:
+        releases, columns, varied = _grid(args)
+        what = f"{len(args.vary[0][1])} values of {args.vary[0][0]}"
     else:
         releases, columns, varied = _grid(args)
-        if len(varied) == 1:
-            ((name, axis),) = varied.items()
-            what = f"{len(axis)} values of {name}"
-        else:
-            shape = " x ".join(str(len(a)) for a in varied.values())
-            what = f"{shape} grid of {', '.join(varied)}"
+        shape = " x ".join(str(len(a)) for a in varied.values())
+        what = f"{shape} grid of {', '.join(varied)}"
     n = len(next(iter(columns.values())))
 
     start = time.perf_counter()
@@ -325,11 +292,8 @@ def run(args) -> int:
     n_devices = len(jax.devices())
     chunk_size = args.chunk_size or CHUNK_PER_DEVICE * n_devices
     fingerprint = _fingerprint(header, inputs, model, env, args, chunk_size, n_devices)
-    try:
-        with writing():
-            table = ChunkedTable(args.csv, header, n, fingerprint, resume=args.resume)
-    except ValueError as e:
-        raise CLIError(str(e)) from None
+    with library_errors(), writing():
+        table = ChunkedTable(args.csv, header, n, fingerprint, resume=args.resume)
     if args.resume and table.resumed == 0:
         print(f"{PROG}: nothing to resume for {args.csv}: starting at the first throw",
               file=sys.stderr)  # fmt: skip
@@ -337,29 +301,19 @@ def run(args) -> int:
 
     def append(chunk) -> None:
         outputs = np.column_stack([getattr(chunk.outcomes, c) for c in OUTPUT_COLUMNS])
-        rows = [
+        table.append([
             (*inputs[chunk.start + i].tolist(), *outputs[i].tolist(), label)
             for i, label in enumerate(chunk.labels)
-        ]
-        table.append(rows)
+        ])  # fmt: skip
 
     try:
         with writing():
             result = sweep(
-                releases,
-                model.coefficients,
-                model.disc,
-                env,
-                chunk_size=chunk_size,
-                lanes=LANES,
-                t_end=args.t_end,
-                rtol=args.rtol,
-                atol=args.atol,
-                max_steps=args.max_steps,
-                progress=show_progress(args),
-                start=table.rows_done,
+                releases, model.coefficients, model.disc, env, chunk_size=chunk_size,
+                lanes=LANES, t_end=args.t_end, rtol=args.rtol, atol=args.atol,
+                max_steps=args.max_steps, progress=show_progress(args), start=table.rows_done,
                 on_chunk=append,
-            )
+            )  # fmt: skip
     except ValueError as e:
         table.discard_if_empty()
         raise CLIError(str(e)) from None
@@ -370,75 +324,52 @@ def run(args) -> int:
             file=sys.stderr,
         )
         return 130
-    written = []
     with writing():
         table.finish()
-    written.append(str(args.csv))
 
     # Every throw, the kept ones of an interrupted run first, for the summary and figure.
     labels = kept_labels + result.labels
+    outcomes = {k: np.concatenate([kept_outcomes[k], getattr(result.outcomes, k)])
+                for k in OUTPUT_COLUMNS}  # fmt: skip
+    status = np.array([Status.from_label(label) for label in labels], dtype=np.int32)
     result = dataclasses.replace(
         result,
-        outcomes=Outcomes(
-            **{
-                name: np.concatenate([kept_outcomes[name], getattr(result.outcomes, name)])
-                for name in OUTPUT_COLUMNS
-            },
-            status=np.array([Status.from_label(label) for label in labels], dtype=np.int32),
-        ),
+        outcomes=Outcomes(**outcomes, status=status),
         n_steps=np.concatenate([np.zeros(table.resumed, np.int32), result.n_steps]),
     )
-    if args.plot is not None:
-        with writing():
-            save_figure(plot_sweep(result, args.of, columns, varied, title=what), args.plot)
-        written.append(str(args.plot))
+    figure = plot_sweep(result, args.of, columns, varied, title=what) if args.plot else None
+    written = [str(args.csv), *write_outputs((args.plot, lambda p: save_figure(figure, p)))]
 
-    counts: dict[str, int] = {}
-    for label in labels:
-        counts[label] = counts.get(label, 0) + 1
+    counts = {label: labels.count(label) for label in sorted(set(labels))}
     landed, not_landed = counts.pop("landed", 0), counts.pop("not_landed", 0)
     failed = sum(counts.values())
-    reasons = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
-    unit = OUTCOME_UNITS.get(args.of, "")
+    reasons = ", ".join(f"{k} {v}" for k, v in counts.items())
     lines = [
         f"sweep        {n} throws: {what}",
         f"model        {model.label}; t_end {args.t_end:g} s; rtol {args.rtol:g}, "
         f"atol {args.atol:g}",
-        *model.lines,
-        *([f"wind         {args.wind.describe()}"] if args.wind is not None else []),
-        *environment_lines,
+        *context_lines(args, model, environment_lines),
         f"status       {landed} landed, {not_landed} not_landed, {failed} failed"
         + (f" ({reasons})" if failed else ""),
     ]
-    best = _best(result, args.of)
-    if best is None:
+    if not result.landed.any():
         lines.append(f"best {args.of:<8}- (no throw landed)")
     else:
+        best = int(np.argmax(np.where(result.landed, getattr(result.outcomes, args.of), -np.inf)))
         shown = list(varied) if varied is not None else list(STATE_NAMES)
         at = ", ".join(f"{k} {columns[k][best]:.6g}" for k in shown)
-        lines.append(
-            wrap(
-                f"best {args.of:<8}",
-                f"{getattr(result.outcomes, args.of)[best]:.6g} {unit} at row {best + 1}: {at}",
-                indent=13,
-                width=100,
-            )
-        )
+        value = f"{getattr(result.outcomes, args.of)[best]:.6g} {OUTCOME_UNITS.get(args.of, '')}"
+        best_text = f"{value} at row {best + 1}: {at}"
+        lines.append(wrap(f"best {args.of:<8}", best_text, indent=13, width=SUMMARY_WIDTH))
     if args.coefficients == "reconstructed":
-        lines.append(wrap("note: ", RECONSTRUCTED_NOTE, indent=6, width=100))
+        lines.append(wrap("note: ", RECONSTRUCTED_NOTE, indent=6, width=SUMMARY_WIDTH))
+    if table.resumed:
+        lines.append(f"resumed      at row {table.resumed + 1}: {table.resumed} throws kept "
+                     "from the interrupted run")  # fmt: skip
     lines += [
-        *(
-            [
-                f"resumed      at row {table.resumed + 1}: {table.resumed} throws kept from the "
-                "interrupted run"
-            ]
-            if table.resumed
-            else []
-        ),
         f"time         {result.seconds:.1f} s for the sweep ({result.n_chunks} chunk(s) of "
         f"{result.chunk_size} on {result.n_devices} device(s), lane efficiency "
-        f"{result.lane_efficiency:.2f}), "
-        f"{time.perf_counter() - start:.1f} s in all",
+        f"{result.lane_efficiency:.2f}), {time.perf_counter() - start:.1f} s in all",
         "wrote        " + ", ".join(written),
     ]
     print("\n".join(lines))

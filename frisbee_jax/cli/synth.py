@@ -18,12 +18,14 @@ from ._common import (
     add_quiet_option,
     add_release_options,
     add_solver_options,
+    library_errors,
     markers_from,
     non_negative_float,
     positive_float,
+    print_written,
     progress_bar,
     seed_int,
-    writing,
+    write_outputs,
 )
 from ._help import (
     ENVIRONMENT_HELP,
@@ -74,8 +76,6 @@ Output (written atomically; parent directories are created):
               --coefficients and their values), the environment, the release, the markers,
               the sampling and the solver settings; 'frisbee fit PATH' starts from that
               model and environment unless told otherwise.
-
-Progress goes to stderr when it is a terminal, unless --quiet.
 
 Exit status: 0 success; 1 no sample could be simulated, or an unwritable file;
 2 bad arguments or inputs.
@@ -136,24 +136,23 @@ def add(subparsers) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from .. import paper_flight, synthesize, write_flight_csv, write_markers_json
-    from ..io import write_json
+    from ..io import write_flight_csv, write_json, write_markers_json
+    from ..markers import synthesize
+    from ..presets import paper_flight
     from ._record import record_path, synth_record
-    from ._resolve import aero, environment, release, release_line, wind_line
+    from ._resolve import resolve
 
     if args.csv is None and args.write_markers is None:
         raise CLIError("nothing to write: give --csv PATH (and/or --write-markers PATH)")
     markers, markers_label = markers_from(args.markers)
+    write_markers = (args.write_markers, lambda path: write_markers_json(path, markers))
     if args.csv is None:
-        with writing():
-            write_markers_json(args.write_markers, markers)
+        write_outputs(write_markers)
         print(f"wrote        {args.write_markers} ({markers.shape[0]} markers)")
         return 0
 
-    rel = release(args)
-    model = aero(args, rel.flight_name, rel.flight_mode)
-    env, environment_lines = environment(args)
-    ground = (not rel.flight_mode) if args.ground is None else args.ground
+    rel, model, env, context = resolve(args)
+    ground = rel.ground
     if args.duration is not None:
         duration = args.duration
     else:
@@ -164,39 +163,19 @@ def run(args) -> int:
             f"argument --rate: {args.rate:g} Hz over {duration:g} s gives {n_times} sample "
             f"times; at most {MAX_SAMPLES} are allowed"
         )
-    try:
-        with progress_bar(args, 1, "synth", "flight") as bar:
-            data = synthesize(
-                rel.state0,
-                model.coefficients,
-                model.disc,
-                env,
-                markers,
-                rate=args.rate,
-                duration=duration,
-                noise=args.noise,
-                seed=args.seed,
-                ground=ground,
-                rtol=args.rtol,
-                atol=args.atol,
-                max_steps=args.max_steps,
-            )
-            if bar is not None:
-                bar.set(1)
-    except ValueError as e:
-        hint = " or switch the ground off (--no-ground)" if ground and "ground" in str(e) else ""
-        raise CLIError(f"{e}{hint}") from None
+    with library_errors(ground), progress_bar(args, 1, "synth", "flight") as bar:
+        data = synthesize(
+            rel.state0, model.coefficients, model.disc, env, markers, rate=args.rate,
+            duration=duration, noise=args.noise, seed=args.seed, ground=ground, rtol=args.rtol,
+            atol=args.atol, max_steps=args.max_steps,
+        )  # fmt: skip
+        if bar is not None:
+            bar.set(1)
 
     n_kept = len(np.unique(data.times))
-    header = (
-        f"{rel.label}; {model.label}; ground {'on' if ground else 'off'}; duration {duration:g} s"
-    )
     lines = [
-        header,
-        *([release_line(rel.throw)] if rel.throw is not None else []),
-        *model.lines,
-        *([wind_line(args.wind, rel.state0)] if args.wind is not None else []),
-        *environment_lines,
+        f"{rel.label}; {model.label}; ground {'on' if ground else 'off'}; duration {duration:g} s",
+        *context,
         f"markers      {markers.shape[0]} ({markers_label})",
         f"samples      {n_kept} times at {args.rate:g} Hz x {markers.shape[0]} markers = "
         f"{len(data)} rows; noise {args.noise:g} m (seed {args.seed})",
@@ -214,18 +193,10 @@ def run(args) -> int:
         print(f"{PROG}: synth failed: no sample could be simulated", file=sys.stderr)
         return 1
 
-    written = []
-    with writing():
-        write_flight_csv(args.csv, data)
-        written.append(str(args.csv))
-        record = synth_record(args, rel, model, env, markers, duration=duration, ground=ground)
-        write_json(record_path(args.csv), record)
-        written.append(str(record_path(args.csv)))
-        if args.write_markers is not None:
-            write_markers_json(args.write_markers, markers)
-            written.append(str(args.write_markers))
-    print("wrote        " + ", ".join(written))
+    record = synth_record(args, rel, model, env, markers, duration=duration, ground=ground)
+    print_written(write_outputs(
+        (args.csv, lambda path: write_flight_csv(path, data)),
+        (record_path(args.csv), lambda path: write_json(path, record)),
+        write_markers,
+    ))  # fmt: skip
     return 0
-
-
-add_parser = add  # the name some callers use
