@@ -13,6 +13,14 @@ solves report failures as status codes, never through those checks).  The
 command-line tests of the cache itself run in a cleaned environment
 (``tests/test_cli_startup.py``).  Set ``JAX_COMPILATION_CACHE_DIR`` yourself to
 put the cache elsewhere.
+
+The suite is bound by XLA's compile time, not by run time: most tests compile a few
+solves and run each once.  XLA's CPU fusion emitters compile these programs 1.5-2x
+slower than its older loop emitter, so the suite (and every child process, through
+``XLA_FLAGS``) runs with ``--xla_cpu_use_fusion_emitters=false``; measured on
+tests/test_simulation.py and tests/test_wind.py from an empty cache, 224 s and
+194 s against 323 s and 364 s (interleaved runs, load about 5).  The numbers
+agree to round-off (the suite's tolerances are unchanged).
 """
 
 import os
@@ -26,6 +34,9 @@ os.environ.setdefault(
     str(Path(__file__).resolve().parent.parent / ".pytest_cache" / "jax"),
 )
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.2")
+COMPILE_FLAG = "--xla_cpu_use_fusion_emitters"
+if COMPILE_FLAG not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {COMPILE_FLAG}=false".strip()
 
 import jax  # noqa: E402  (after the environment above: JAX reads it on import)
 

@@ -242,7 +242,8 @@ def test_sharded_and_distributed_equal_one_device():
         port = str(s.getsockname()[1])
     script = DISTRIBUTED_SCRIPT.format(root=root)
     env = {**os.environ, "JAX_PLATFORMS": "cpu"}
-    env.pop("XLA_FLAGS", None)
+    flags = [f for f in env.get("XLA_FLAGS", "").split() if "device_count" not in f]
+    env["XLA_FLAGS"] = " ".join(flags)  # one device per process (the suite's flags stay)
     run = [sys.executable, "-c", script]
     procs = [
         subprocess.Popen(
@@ -255,7 +256,10 @@ def test_sharded_and_distributed_equal_one_device():
         )  # fmt: skip
         for i in range(2)
     ]
-    two_devices = {**env, "XLA_FLAGS": "--xla_force_host_platform_device_count=2"}
+    two_devices = {
+        **env,
+        "XLA_FLAGS": f"{env['XLA_FLAGS']} --xla_force_host_platform_device_count=2",
+    }
     single = subprocess.run([*run, "0", "1", port], capture_output=True, text=True,
                             env=two_devices, cwd=root, timeout=600)  # fmt: skip
     assert single.returncode == 0, single.stderr[-3000:]
