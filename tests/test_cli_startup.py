@@ -3,7 +3,7 @@ import no JAX (the lazy package, the parsers' literal names), and the CLI's
 persistent compilation cache, which a stale or corrupt entry must never turn
 into a wrong answer or a crash.
 
-Cheap by design: one subprocess for all the jax-free ``--help`` runs, and four
+Cheap by design: one subprocess for all the jax-free ``--help`` runs, and three
 ``frisbee simulate`` subprocesses in all for the cache.
 """
 
@@ -233,26 +233,20 @@ def test_corrupt_or_misnamed_cache_entries_give_the_same_answer(tmp_path):
     assert len(entries) >= 4 and _all_valid(entries)
     names = set(entries)
 
-    # 2. Every entry truncated to half (a write cut short): recompiled, repaired.
-    for p in entries.values():
-        p.write_bytes(p.read_bytes()[: p.stat().st_size // 2])
+    # 2. Every entry damaged, one of three ways: truncated to half (a write cut short),
+    # random bytes of the same length, or the valid entry of another computation under
+    # this name (which JAX's own file cache would load and run; "another version").
+    ordered = sorted(entries.values())
+    contents = [p.read_bytes() for p in ordered]
+    for i, p in enumerate(ordered):
+        damaged = (contents[i][: len(contents[i]) // 2], os.urandom(len(contents[i])))
+        p.write_bytes(damaged[i % 3] if i % 3 < 2 else contents[i - 1])
     assert _simulate(tmp_path, root, 2) == (first, summary)
     entries = _entries(directory)
     assert set(entries) == names and _all_valid(entries)
 
-    # 3. "Another version's" entries: random bytes of the same length, and valid
-    # entries of other computations under these names (which JAX's own file cache
-    # would load and run).
-    ordered = sorted(entries.values())
-    contents = [p.read_bytes() for p in ordered]
-    for i, p in enumerate(ordered):
-        p.write_bytes(os.urandom(len(contents[i])) if i % 2 else contents[i - 2])
-    assert _simulate(tmp_path, root, 3) == (first, summary)
-    entries = _entries(directory)
-    assert set(entries) == names and _all_valid(entries)
-
-    # 4. Warm: every compilation is read from the cache, nothing is written.
+    # 3. Warm: every compilation is read from the cache, nothing is written.
     before = {n: (p.stat().st_mtime_ns, p.stat().st_size) for n, p in entries.items()}
-    assert _simulate(tmp_path, root, 4) == (first, summary)
+    assert _simulate(tmp_path, root, 3) == (first, summary)
     entries = _entries(directory)
     assert {n: (p.stat().st_mtime_ns, p.stat().st_size) for n, p in entries.items()} == before

@@ -2,8 +2,8 @@
 
 The suite runs in float64 (``tests/conftest.py``); a user who has not enabled x64
 gets float32 throughout.  One subprocess (x64 is fixed per process) flies a throw to
-the ground, reports a flight to t_end and takes a gradient, all in float32 and under
-strict dtype promotion; the range is compared with the same throw in float64.  The
+the ground, reports a flight to t_end and takes a derivative (forward mode), all in
+float32 and under strict dtype promotion; the range is compared with the same throw in float64.  The
 whole suite can also run in float32, ``FRISBEE_TEST_X64=0`` (meant for a core subset:
 many tests compare with float64 references at tolerances float32 does not reach).
 """
@@ -28,13 +28,15 @@ SCRIPT = textwrap.dedent(
 
     disc = fj.disc_preset("ultrastar")
     throw = fj.Throw(speed=14, launch_angle=0.1, nose=0.05, roll=0, spin=-60, height=1.0)
-    o = fj.outcomes(throw, disc.coefficients, disc.disc)
     flight = fj.paper_flight("bffl8")
     traj = fj.simulate(flight.state0, flight.reconstructed, t_end=flight.duration, ground=False)
-    grad = jax.grad(
-        lambda s: fj.outcomes(throw.to_state().to_array().at[IU].set(s), disc.coefficients,
-                              disc.disc).range
-    )(jnp.float32(14.0))
+    # The outcomes and d range / d speed in one forward-mode solve (one compile).
+    y0 = throw.to_state().to_array()
+    o, tangent = jax.jvp(
+        lambda u: fj.outcomes(y0.at[IU].set(u), disc.coefficients, disc.disc, adjoint="forward"),
+        (y0[IU],), (jnp.float32(1.0),),
+    )
+    grad = tangent.range
     print(json.dumps({
         "x64": jax.config.jax_enable_x64,
         "dtypes": sorted({str(o.range.dtype), str(traj.ys.dtype), str(grad.dtype)}),
@@ -64,4 +66,4 @@ def test_core_flight_in_float32():
     assert abs(r["range"] - float(o.range)) < 1e-4
     assert abs(r["lateral"] - float(o.lateral)) < 1e-4
     assert abs(r["x_final"] - 5.29610) < 1e-4  # bffl8, as in float64 (5.30 m)
-    assert math.isfinite(r["grad"]) and r["grad"] > 0  # range grows with speed
+    assert math.isfinite(r["grad"]) and r["grad"] > 0  # range grows with the forward velocity u
