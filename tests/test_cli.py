@@ -98,3 +98,19 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys, args, fragme
     (tmp_path / "adir").mkdir()
     assert main([a.format(tmp=tmp_path) for a in args]) == 2
     assert_one_error_line(capsys.readouterr().err, fragment.format(tmp=tmp_path))
+
+
+def test_xla_flags_per_command():
+    """A sweep gets one host device per core; every other command compiles with XLA's
+    loop emitter (design/decisions.md, D18); flags the user set are kept and win."""
+    from frisbee_jax.cli import _xla_flags
+
+    assert _xla_flags("sweep", "", 4) == "--xla_force_host_platform_device_count=4"
+    assert _xla_flags("sweep", "", 0) == "--xla_force_host_platform_device_count=1"
+    user = "--xla_force_host_platform_device_count=2"
+    assert _xla_flags("sweep", user, 8) == user
+    for command in ("simulate", "design", "fit", "demo", None):
+        assert _xla_flags(command, "", 4) == "--xla_cpu_use_fusion_emitters=false"
+        assert _xla_flags(command, "--a=1", 4) == "--a=1 --xla_cpu_use_fusion_emitters=false"
+        kept = "--xla_cpu_use_fusion_emitters=true"
+        assert _xla_flags(command, kept, 4) == kept

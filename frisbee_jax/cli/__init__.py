@@ -102,17 +102,31 @@ def _equinox_checks_to_nan() -> None:
         os.environ.setdefault("EQX_ON_ERROR", "nan")
 
 
-def _one_host_device_per_core() -> None:
-    """A sweep shards its blocks over ``jax.devices()``; on a CPU host JAX shows one
-    device unless told otherwise before it starts, so the sweep would use one core.
-    Expose one host device per core (``os.sched_getaffinity``: the cores this process
-    may run on), unless JAX is already imported or ``XLA_FLAGS`` sets a count."""
-    flag = "--xla_force_host_platform_device_count"
-    flags = os.environ.get("XLA_FLAGS", "")
-    if "jax" in sys.modules or flag in flags:
-        return
+def _xla_flags(command: str | None, flags: str, cores: int) -> str:
+    """``XLA_FLAGS`` for ``command``, set before JAX starts (flags already in ``flags``
+    win; ``cores``: the cores this process may run on).
+
+    - ``sweep`` shards its blocks over ``jax.devices()``; on a CPU host JAX shows one
+      device unless told otherwise before it starts, so the sweep would use one
+      core: expose one host device per core.
+    - Every other command compiles a few solves and runs each once or a few hundred
+      times, so XLA's compile time is most of its wall time: compile with XLA's CPU
+      loop emitter (``--xla_cpu_use_fusion_emitters=false``), which compiles these
+      programs about 1.6x faster than the fusion emitters and runs them about 25 %
+      slower (design/decisions.md, D18).  A sweep runs thousands of throws through
+      one program, so it keeps the fusion emitters.
+    """
+    if command == "sweep":
+        flag, value = "--xla_force_host_platform_device_count", max(1, cores)
+    else:
+        flag, value = "--xla_cpu_use_fusion_emitters", "false"
+    return flags if flag in flags else f"{flags} {flag}={value}".strip()
+
+
+def _cores() -> int:
+    """The cores this process may run on."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    os.environ["XLA_FLAGS"] = f"{flags} {flag}={max(1, cores or 1)}".strip()
+    return cores or 1
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -121,8 +135,10 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if entry_point:
         _equinox_checks_to_nan()  # before a command module can import equinox
-        if _command(argv) == "sweep":
-            _one_host_device_per_core()
+        if "jax" not in sys.modules:  # XLA reads its flags once, when JAX starts
+            os.environ["XLA_FLAGS"] = _xla_flags(
+                _command(argv), os.environ.get("XLA_FLAGS", ""), _cores()
+            )
     try:
         argv = glue_negative_values(argv)
         args = _parser(commands=(_command(argv),)).parse_args(argv)  # one module imported
