@@ -46,6 +46,7 @@ import numpy as np
 import optax
 from jaxtyping import Float
 
+from ._text import SUMMARY_WIDTH, fill, number
 from .aerodynamics import Coefficients
 from .objectives import Objective
 from .outcomes import Outcomes, flight_outcomes, outcome_status_label
@@ -169,6 +170,59 @@ class DesignResult(eqx.Module):
             return {}
         return {**self.outcome.as_dict(), **{k: float(v) for k, v in self.report.items()}}
 
+    def summary_lines(self, objective: Objective, steps: int, width: int = SUMMARY_WIDTH):
+        """The design as ``frisbee design`` and ``frisbee demo`` summarise it: the value
+        (gradient descent of ``len(start_status)`` starts and at most ``steps`` steps)
+        against the random search, why it stopped, the designed release, its landing,
+        the objective's report and the status of the starts; lines of at most ``width``
+        characters (the release and landing lines are filled)."""
+        what, unit = objective.label, objective.unit
+        rs = self.random_search_best
+        if rs is None:
+            rs_text = "- (no random search)"
+        else:
+            rs_text = f"{number(float(rs.value))} {unit} (best of {rs.n} random throws in the "
+            rs_text += "same bounds)"
+            if rs.throw is not None and math.isfinite(self.loss):
+                better = "gradient descent" if self.loss < rs.loss else "the random search"
+                rs_text += f"; {better} is better"
+        lines = [
+            f"{what:<12} {number(float(self.value))} {unit} (gradient descent: "
+            f"{len(self.start_status)} starts, {self.steps} steps of at most {steps})",
+            fill("random       ", rs_text, width=width),
+            fill("stopped      ", self.stopped, width=width),
+        ]
+        if self.throw is not None:
+            o = {k: number(v, ".4f") for k, v in self.outcome_dict().items()}
+            landing = (
+                f"t = {o['t_land']} s, x = {o['x_land']} m, y = {o['y_land']} m; range "
+                f"{o['range']} m, max height {o['max_height']} m, heading change "
+                f"{o['heading_change']} rad"
+            )
+            lines += [self.throw.summary_line(width), fill("landing      ", landing, width=width)]
+            if "miss_distance" in o:
+                lines.append(f"miss         {o['miss_distance']} m from the target")
+            if "time_inside_exact" in o:
+                lines.append(f"time inside  {o['time_inside_exact']} s (exact, from the output "
+                             "grid; the objective's value is its smooth version)")  # fmt: skip
+        failed = [s for s in self.start_status if s != "ok"]
+        status = f"status       {self.status}; starts: {len(self.start_status) - len(failed)} ok"
+        counts = {s: failed.count(s) for s in dict.fromkeys(failed)}
+        return [*lines, status + "".join(f", {v} {k}" for k, v in counts.items())]
+
+    def flight(self, coefficients, disc=None, environment=None, *, dt=0.01, **overrides):
+        """The designed release re-simulated with the ground on, on an output grid of
+        ``dt`` [s] (the figure's flight: the design's own grid is coarse) and the
+        tolerances, ``t_end`` and step budget of :data:`~frisbee_jax.settings.DESIGN`
+        unless ``overrides`` (``t_end``, ``rtol``, ... as for
+        :func:`~frisbee_jax.simulate`) say otherwise.  None without a designed release."""
+        if self.throw is None:
+            return None
+        keep = ("t_end", "rtol", "atol", "max_steps")
+        settings = {k: getattr(DESIGN, k) for k in keep} | overrides
+        return simulate(self.throw.to_state().to_array(), coefficients, disc, environment,
+                        dt=dt, ground=True, **settings)  # fmt: skip
+
     def as_json(self) -> dict:
         """The JSON of ``frisbee design`` (numbers as floats, the non-finite ones
         included: :func:`~frisbee_jax.io.json_safe` makes them null); ``throw``,
@@ -268,8 +322,8 @@ def design_throw(
             uniform in the same bounds, vmapped in chunks of ``starts`` with the same
             solver settings (the program that also re-simulates the optimum).
         progress: ``False`` (the default) for silence, ``True`` for a progress bar on
-            stderr (steps done, the best loss, the time left of the step budget), or
-            a callable ``progress(step, best_loss)`` called after each step.
+            stderr (steps done, the objective's best value, the time left of the step
+            budget), or a callable ``progress(step, best_loss)`` called after each step.
 
     Raises:
         ValueError: for unknown fields, a field both free and fixed, bad bounds,
@@ -320,42 +374,43 @@ def design_throw(
     frozen_status = [None] * starts
     history, recent = [], []
     stopped = f"step budget: {steps} steps"
-    show = _Progress(progress, steps)
+    show = _Progress(progress, steps, objective)
     n_taken = 0
-    for i in range(steps):
-        lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
-        z, opt_state, best_loss, best_z, ok, status = run_step(
-            z, opt_state, best_loss, best_z, alive, lr, model
-        )
-        n_taken = i + 1
-        ok_np, status_np = np.asarray(ok), np.asarray(status)
-        for k in range(starts):
-            if frozen_status[k] is None and not ok_np[k]:
-                code = int(status_np[k])
-                frozen_status[k] = (
-                    "non-finite loss or gradient" if code == LANDED else outcome_status_label(code)
-                )
-        alive = jnp.asarray(ok_np)
-        bl = np.asarray(best_loss)
-        best = float(np.min(bl)) if np.any(np.isfinite(bl)) else float("inf")
-        history.append(best)
-        show(i + 1, best)
-        if not ok_np.any():
-            stopped = f"every start failed (step {n_taken})"
-            break
-        recent.append(bl.copy())
-        if len(recent) > patience:
-            old = recent.pop(0)
-            live = ok_np & np.isfinite(bl)
-            gains = (old[live] - bl[live]) / np.maximum(np.abs(bl[live]), 1e-12)
-            if live.any() and np.all(np.where(np.isfinite(gains), gains, np.inf) <= tol):
-                stopped = (
-                    f"converged: no start improved its best loss by more than {tol:g} "
-                    f"(relative) over the last {patience} steps"
-                )
+    try:
+        for i in range(steps):
+            lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
+            z, opt_state, best_loss, best_z, ok, status = run_step(
+                z, opt_state, best_loss, best_z, alive, lr, model
+            )
+            n_taken = i + 1
+            ok_np, status_np = np.asarray(ok), np.asarray(status)
+            for k in range(starts):
+                if frozen_status[k] is None and not ok_np[k]:
+                    code = int(status_np[k])
+                    why = "non-finite loss or gradient" if code == LANDED else None
+                    frozen_status[k] = why or outcome_status_label(code)
+            alive = jnp.asarray(ok_np)
+            bl = np.asarray(best_loss)
+            best = float(np.min(bl)) if np.any(np.isfinite(bl)) else float("inf")
+            history.append(best)
+            show(i + 1, best)
+            if not ok_np.any():
+                stopped = f"every start failed (step {n_taken})"
                 break
+            recent.append(bl.copy())
+            if len(recent) > patience:
+                old = recent.pop(0)
+                live = ok_np & np.isfinite(bl)
+                gains = (old[live] - bl[live]) / np.maximum(np.abs(bl[live]), 1e-12)
+                if live.any() and np.all(np.where(np.isfinite(gains), gains, np.inf) <= tol):
+                    stopped = (
+                        f"converged: no start improved its best loss by more than {tol:g} "
+                        f"(relative) over the last {patience} steps"
+                    )
+                    break
 
-    show.close()
+    finally:
+        show.close()
     bl = np.asarray(best_loss)
     start_status = [s if s is not None else "ok" for s in frozen_status]
     valid = np.isfinite(bl)
@@ -532,8 +587,8 @@ class _Progress:
     """The ``progress`` of :func:`design_throw` as a callable ``(step, best)`` with a
     ``close()``: nothing, a tqdm bar on stderr (``True``), or the caller's callable."""
 
-    def __init__(self, enabled, steps: int):
-        self._call, self._bar = None, None
+    def __init__(self, enabled, steps: int, objective: Objective):
+        self._call, self._bar, self._objective = None, None, objective
         if callable(enabled):
             self._call = enabled
         elif enabled:
@@ -546,7 +601,8 @@ class _Progress:
         if self._call is not None:
             self._call(i, best)
         elif self._bar is not None:
-            self._bar.set(i, f"best loss {best:.6g}")
+            o = self._objective
+            self._bar.set(i, f"best {o.value_label} {number(o.value_of_loss(best))}")
 
     def close(self) -> None:
         if self._bar is not None:

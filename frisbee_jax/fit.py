@@ -220,6 +220,45 @@ class FitResult(eqx.Module):
             }
         )
 
+    def summary_lines(self, start: Coefficients, names, truth=None) -> list[str]:
+        """The fit as ``frisbee fit`` tabulates it: each free coefficient's start value,
+        estimate, standard error and relative error (and with ``truth``, ``{name:
+        value}`` of synthetic data, the true value and the estimate's distance from it
+        in standard errors); the RMS residual of each flight (labelled by ``names``,
+        e.g. the files), overall and at the start; the status and the non-identifiable
+        directions."""
+        head = f"{'coefficient':<12}{'start':>14}{'fitted':>14}{'std error':>13}{'rel. error':>12}"
+        lines = [head + (f"{'recorded':>14}{'fit error':>11}" if truth else "")]
+        values, errors = self.values_dict(), self.std_errors_dict()
+        for name in self.free:
+            value, err = values[name], errors[name]
+            finite = math.isfinite(err)
+            rel = f"{abs(err / value):12.2%}" if value != 0 and finite else f"{'-':>12}"
+            line = f"{name:<12}{float(getattr(start, name)):>14.6g}{value:>14.6g}"
+            line += f" ± {err:<10.3g}{rel}"
+            if truth:
+                off = (value - truth[name]) / err if err > 0 and finite else math.nan
+                line += f"{truth[name]:>14.6g}{off:>+10.2f}σ"
+            lines.append(line)
+        lines.append("")
+        width = max(len(str(n)) for n in names)
+        for k, (name, rms) in enumerate(zip(names, self.rms_per_flight_m, strict=True)):
+            ok = "" if self.simulation_ok[k] else "  (simulation failed)"
+            lines.append(f"flight {k:<3} {str(name):<{width}}  RMS {float(rms):.4g} m{ok}")
+        lines += [
+            f"overall      RMS {float(self.rms_m):.4g} m (start {float(self.rms_start_m):.4g} m; "
+            f"noise estimate {float(self.sigma_m):.4g} m) from {self.n_residuals} residuals, "
+            f"{self.n_parameters} unknowns",
+            f"status       {self.status} after {self.lm_steps} LM steps ({self.seconds:.1f} s)",
+        ]
+        for direction in self.non_identifiable:
+            parts = ", ".join(f"{n} {v:+.2f}" for n, v in direction["direction"].items())
+            lines.append(
+                f"warning      non-identifiable direction (relative singular value "
+                f"{direction['relative_singular_value']:.2g}): {parts}"
+            )
+        return lines
+
 
 # ------------------------------------------------------------------- the problem
 

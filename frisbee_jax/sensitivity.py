@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from ._text import UNITS
 from .aerodynamics import Coefficients
 from .outcomes import OUTCOME_NAMES, outcome_inputs, outcome_status_label, outcomes
 from .simulation import LANDED
@@ -101,6 +102,45 @@ class Sensitivity(eqx.Module):
             "status": self.status,
             "relative": self.relative,
         }
+
+    def summary_lines(self, state0, coefficients, elasticities=None, largest: int = 6):
+        """The result as ``frisbee sensitivity`` prints it: the status, the value, and a
+        table of the derivatives by release-state component (at ``state0``, (12,)) and
+        by coefficient (of ``coefficients``, the model's), with ``elasticities`` (the
+        :class:`Sensitivity` of ``relative=True``) beside them and the ``largest`` of
+        those by size; ``undefined`` where an elasticity is."""
+        unit, rel = UNITS.get(self.outcome, ""), elasticities
+        lines = [
+            f"status       {self.status}",
+            f"{self.outcome:<12} {float(self.value):.6g} {unit}",
+            "",
+            f"derivatives df/dp of f = {self.outcome} [{unit} per unit of p]"
+            + ("" if rel is None else "; elasticities (p/f) df/dp [-]"),
+        ]
+        names = coefficients.parameter_names
+        tables = (
+            ("state", dict(zip(STATE_NAMES, map(float, state0), strict=True)), UNITS,
+             self.state_dict(), rel and rel.state_dict()),
+            ("coefficient", {n: float(getattr(coefficients, n)) for n in names}, {},
+             self.coefficients_dict(), rel and rel.coefficients_dict()),
+        )  # fmt: skip
+
+        def number(x: float | None) -> str:
+            return "undefined" if x is None else f"{x:.6g}"
+
+        for title, values, units, gradient, elasticity in tables:
+            head = f"  {title:<12}{'p':>14} {'':<6}{'df/dp':>14}"
+            lines.append(head + ("" if rel is None else f"{'elasticity':>14}"))
+            for name, p in values.items():
+                line = f"  {name:<12}{p:>14.6g} {units.get(name, ''):<6}"
+                line += f"{number(gradient[name]):>14}"
+                lines.append(line + ("" if rel is None else f"{number(elasticity[name]):>14}"))
+        if rel is not None:
+            every = {**rel.state_dict(), **rel.coefficients_dict()}
+            ranked = sorted(((n, e) for n, e in every.items() if e is not None),
+                            key=lambda ne: -abs(ne[1]))[:largest]  # fmt: skip
+            lines.append("largest      " + ", ".join(f"{n} {e:+.3g}" for n, e in ranked))
+        return lines
 
 
 def sensitivity(

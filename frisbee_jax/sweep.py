@@ -44,6 +44,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import Bool, Int
 
+from ._text import SUMMARY_WIDTH, UNITS, fill
 from .engine import fly_block
 from .outcomes import OUTCOME_NAMES, Outcomes, outcome_status_label
 from .parameters import Disc, Environment
@@ -104,6 +105,38 @@ class SweepResult(eqx.Module):
 
     def __len__(self) -> int:
         return len(self.status)
+
+    def failures(self) -> dict[str, int]:
+        """``{reason: throws}`` of the throws that failed (neither landed nor still in
+        the air at ``t_end``), by reason in alphabetical order."""
+        labels = [x for x in self.labels if x not in ("landed", "not_landed")]
+        return {x: labels.count(x) for x in sorted(set(labels))}
+
+    def best(self, of: str) -> int | None:
+        """The index of the throw with the largest outcome ``of`` among those that
+        landed (the first of equals), or None when none did."""
+        if not self.landed.any():
+            return None
+        return int(np.argmax(np.where(self.landed, getattr(self.outcomes, of), -np.inf)))
+
+    def summary_lines(self, of: str, inputs: dict, width: int = SUMMARY_WIDTH) -> list[str]:
+        """The sweep's status counts and its best throw by the outcome ``of`` (the
+        values of ``inputs``, ``{name: values per throw}``, there), as ``frisbee
+        sweep`` prints them."""
+        failures = self.failures()
+        n_landed = int(self.landed.sum())
+        status = (
+            f"status       {n_landed} landed, {self.labels.count('not_landed')} not_landed, "
+            f"{sum(failures.values())} failed"
+        )
+        if failures:
+            status += " (" + ", ".join(f"{k} {v}" for k, v in failures.items()) + ")"
+        best = self.best(of)
+        if best is None:
+            return [status, f"best {of:<8}- (no throw landed)"]
+        at = ", ".join(f"{k} {v[best]:.6g}" for k, v in inputs.items())
+        text = f"{getattr(self.outcomes, of)[best]:.6g} {UNITS.get(of, '')} at row {best + 1}: {at}"
+        return [status, fill(f"best {of:<8}", text, indent=13, width=width)]
 
     def as_json(self) -> dict:
         """A JSON-ready summary: ``{"outcomes": {name: [value, ...]}, "status": [label,

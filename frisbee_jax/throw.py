@@ -28,6 +28,7 @@ horizontal right and e_u = e_r × e_v: the disc axis is
 γ' = spin − φ' sin θ.  :meth:`Throw.from_state` inverts it exactly.
 """
 
+import dataclasses
 import warnings
 
 import equinox as eqx
@@ -37,6 +38,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ._arrays import as_float
+from ._text import SUMMARY_WIDTH, UNITS, fill
 from .frames import T_NB
 from .state import State
 
@@ -175,6 +177,16 @@ class Throw(eqx.Module):
     def as_dict(self) -> dict[str, float]:
         """The fields as ``{name: float}`` (concrete values only)."""
         return {n: float(getattr(self, n)) for n in THROW_FIELDS}
+
+    def summary_line(self, width: int = SUMMARY_WIDTH) -> str:
+        """The release as the summaries of ``frisbee`` show it (``release      speed
+        14 m/s, ...``): speed to height, then the other fields not at their defaults,
+        filled to ``width``.  Concrete values only."""
+        values = self.as_dict()
+        defaults = {f.name: f.default for f in dataclasses.fields(Throw)}
+        shown = [*THROW_FIELDS[:7], *(k for k in THROW_FIELDS[7:] if values[k] != defaults[k])]
+        text = ", ".join(f"{k} {values[k]:g} {UNITS[k]}" for k in shown)
+        return fill("release      ", text, width=width)
 
 
 # The conversions as compiled programs: called on concrete values (the command line,

@@ -210,22 +210,3 @@ def test_no_valid_start_writes_the_json_and_exits_1(tmp_path, capsys, monkeypatc
     assert png.read_bytes()[:8] == PNG_SIGNATURE
     assert re.search(r"^status\s+no start produced a valid flight; starts: 0 ok, 2 not_landed",
                      captured.out, re.M)  # fmt: skip
-
-
-def test_progress_bar_shows_the_steps_and_the_best_value():
-    """On a terminal the design draws a progress bar on stderr: the steps of the
-    budget, the best objective value so far (in its own unit), the time left."""
-    from frisbee_jax.cli._design import progress_printer
-
-    stderr = io.StringIO()
-    with contextlib.redirect_stderr(stderr):
-        show, done = progress_printer(fj.Range(), 5, enabled=True)
-        show(1, -41.5)  # a loss: the negative range
-        show(2, -42.25)
-        done()
-        quiet, quiet_done = progress_printer(fj.Range(), 5, enabled=False)
-        quiet(1, -1.0)
-        quiet_done()
-    text = stderr.getvalue()
-    assert "design" in text and "2/5" in text and "best range [m] 42.25" in text
-    assert "1.0" not in text  # the disabled printer shows nothing

@@ -177,3 +177,65 @@ def test_the_result_is_a_module_of_arrays():
         "n": 12,
     }
     json.dumps(json_safe(out), allow_nan=False)
+
+
+def _result(throw=True, **kw):
+    outcome = fj.Outcomes(t_land=np.asarray(2.5), x_land=np.asarray(40.0),
+                          y_land=np.asarray(-3.0), range=np.asarray(40.1),
+                          max_height=np.asarray(4.0), lateral=np.asarray(-3.0),
+                          heading_change=np.asarray(-0.1), time_aloft=np.asarray(2.5),
+                          status=np.asarray(1))  # fmt: skip
+    rs = RandomSearchBest(value=np.asarray(38.0), loss=np.asarray(-38.0),
+                          throw=fj.Throw(speed=15.0), n=24)  # fmt: skip
+    fields = dict(
+        value=np.asarray(40.1), loss=np.asarray(-40.1), throw=fj.Throw(speed=20.0),
+        state0=fj.Throw(speed=20.0).to_state(), outcome=outcome,
+        report={"miss_distance": np.asarray(0.25)}, history=np.full(3, -40.1),
+        start_losses=np.full(2, -40.1), random_search_best=rs, objective="range",
+        status="landed", start_status=("ok", "not_landed"), steps=3, stopped="step budget",
+        seconds=0.1,
+    )  # fmt: skip
+    if not throw:
+        fields |= dict(throw=None, state0=None, outcome=None, report={},
+                       value=np.asarray(math.nan), loss=np.asarray(math.nan))  # fmt: skip
+    return fj.DesignResult(**(fields | kw))
+
+
+def test_summary_lines_compare_with_the_random_search_and_count_the_starts():
+    # The lines of 'frisbee design' and 'frisbee demo': the value of the gradient
+    # descent against the random search, the release, the landing, the objective's
+    # report and the starts by status.
+    lines = _result().summary_lines(fj.Range(), 5)
+    assert lines[0] == "range        40.1 m (gradient descent: 2 starts, 3 steps of at most 5)"
+    assert lines[1] == ("random       38 m (best of 24 random throws in the same bounds); "
+                        "gradient descent is better")  # fmt: skip
+    assert lines[2] == "stopped      step budget"
+    assert lines[3] == fj.Throw(speed=20.0).summary_line()
+    assert lines[4].startswith("landing      t = 2.5000 s, x = 40.0000 m, y = -3.0000 m;")
+    assert lines[-2] == "miss         0.2500 m from the target"
+    assert lines[-1] == "status       landed; starts: 1 ok, 1 not_landed"
+    failed = _result(throw=False, random_search_best=None, status="no start produced a flight")
+    assert failed.summary_lines(fj.Range(), 3) == [
+        "range        - m (gradient descent: 2 starts, 3 steps of at most 3)",
+        "random       - (no random search)",
+        "stopped      step budget",
+        "status       no start produced a flight; starts: 1 ok, 1 not_landed",
+    ]
+    assert failed.flight(fj.disc_preset("ultrastar").coefficients) is None
+
+
+def test_progress_bar_shows_the_best_value_of_the_objective(capsys):
+    # design_throw(progress=True): the steps of the budget and the objective's best
+    # value so far in its own unit (the loss of Range is the negative range).
+    from frisbee_jax.design import _Progress
+
+    show = _Progress(True, 5, fj.Range())
+    show(1, -41.5)
+    show(2, -42.25)
+    show.close()
+    quiet = _Progress(False, 5, fj.Range())
+    quiet(1, -1.0)
+    quiet.close()
+    text = capsys.readouterr().err
+    assert "design" in text and "2/5" in text and "best range [m] 42.25" in text
+    assert "1.0" not in text  # the disabled bar shows nothing

@@ -244,3 +244,35 @@ def test_too_little_data():
         fit(data, DEFAULT_MARKERS, TRUTH, initial_states=[state], progress=False)
     with pytest.raises(ValueError, match="at least one flight"):
         fit([], DEFAULT_MARKERS, TRUTH)
+
+
+def test_summary_lines_tabulate_the_estimates_the_residuals_and_the_status():
+    # The table of 'frisbee fit': start, estimate, standard error and relative error
+    # of each free coefficient (with the recorded truth of synthetic data: its value
+    # and the distance in standard errors), the RMS per flight and overall, the
+    # status and the non-identifiable directions.
+    start = fj.paper_flight("bffl8").coefficients("table1")
+    states = fj.State.from_array(np.zeros((2, 12)))
+    result = fj.FitResult(
+        coefficients=start, values=np.array([1.2, 0.0]), std_errors=np.array([0.012, 0.1]),
+        correlation=np.eye(2), initial_states=states, initial_state_std_errors=states,
+        t0=np.zeros(2), rms_m=np.asarray(0.001), rms_per_flight_m=np.array([0.001, 0.002]),
+        rms_start_m=np.asarray(0.5), sigma_m=np.asarray(0.001),
+        simulation_ok=np.array([True, False]), null_singular_values=np.array([1e-9]),
+        null_directions=np.array([[0.0, 1.0]]), residuals=[], free=("C_lo", "C_la"),
+        unknowns=("C_lo", "C_la"), n_residuals=600, n_parameters=26, status="successful",
+        lm_steps=7, seconds=1.25,
+    )  # fmt: skip
+    lines = result.summary_lines(start, ["a.csv", "long/b.csv"], truth={"C_lo": 1.17, "C_la": 0})
+    assert lines[0].split() == ["coefficient", "start", "fitted", "std", "error", "rel.",
+                                "error", "recorded", "fit", "error"]  # fmt: skip
+    assert lines[1].split() == ["C_lo", "1.17", "1.2", "±", "0.012", "1.00%", "1.17", "+2.50σ"]
+    assert lines[2].split() == ["C_la", "0.28", "0", "±", "0.1", "-", "0", "+0.00σ"]
+    assert lines[3] == ""
+    assert lines[4] == "flight 0   a.csv       RMS 0.001 m"
+    assert lines[5] == "flight 1   long/b.csv  RMS 0.002 m  (simulation failed)"
+    assert lines[6].startswith("overall      RMS 0.001 m (start 0.5 m; noise estimate 0.001 m)")
+    assert lines[7] == "status       successful after 7 LM steps (1.2 s)"
+    assert lines[8].startswith("warning      non-identifiable direction (relative singular")
+    assert lines[8].endswith("C_la +1.00")
+    assert result.summary_lines(start, ["a", "b"])[0].split()[-1] == "error"  # no truth

@@ -277,3 +277,28 @@ def test_sharded_and_distributed_equal_one_device():
         assert got["devices"] == 2 and got["all"]["n_devices"] == 2
         assert got["all"]["status"] == expected["status"]
         np.testing.assert_allclose(got["all"]["range"], expected["range"], rtol=1e-12, atol=1e-12)
+
+
+def test_summary_lines_count_the_statuses_and_name_the_best_throw():
+    # The lines of 'frisbee sweep': the throws by status (the failures by reason) and
+    # the landed throw with the largest outcome, with its inputs.
+    nan = np.nan
+    outcomes = {name: np.array([1.0, 3.0, nan, 2.0, nan]) for name in sweep_mod.OUTCOME_NAMES}
+    labels = ("landed", "landed", "not_landed", "landed", "max_steps_reached")
+    status = np.array([fj.Status.from_label(s) for s in labels])
+    result = fj.SweepResult(outcomes=fj.Outcomes(**outcomes, status=status),
+                            n_steps=np.zeros(5, int), settings=fj.SolveSettings(),
+                            lane_efficiency=1.0, n_devices=1, chunk_size=5, n_chunks=1,
+                            seconds=0.0)  # fmt: skip
+    assert result.failures() == {"max_steps_reached": 1} and result.best("range") == 1
+    lines = result.summary_lines("range", {"speed": np.arange(10.0, 15.0)})
+    assert lines == [
+        "status       3 landed, 1 not_landed, 1 failed (max_steps_reached 1)",
+        "best range   3 m at row 2: speed 11",
+    ]
+    none = eqx.tree_at(lambda r: r.outcomes.status, result, np.full(5, status[2]))
+    assert none.best("range") is None and none.failures() == {}
+    assert none.summary_lines("range", {}) == [
+        "status       0 landed, 5 not_landed, 0 failed",
+        "best range   - (no throw landed)",
+    ]

@@ -101,3 +101,16 @@ def test_implausible_speeds_are_an_error_or_a_warning():
     with pytest.warns(UserWarning, match="above 60 m/s"):
         fj.Throw(speed=1e6)
     fj.Throw(speed=0.0)  # a drop is a throw
+
+
+def test_summary_line_shows_the_main_fields_and_the_others_off_their_defaults():
+    # The release line of the frisbee summaries: speed ... height always, x ... only
+    # when not at its default, filled to the width asked.
+    line = fj.Throw(speed=20.0, spin=-80.0).summary_line()
+    assert line.startswith("release      speed 20 m/s, launch_angle 0.1 rad")
+    text = " ".join(line.split())
+    assert "spin -80 rad/s" in text and text.endswith("height 1 m") and "x " not in text
+    narrow = fj.Throw(y=2.0, spin_angle=0.5).summary_line(width=40)
+    assert narrow.endswith("y 2 m, spin_angle 0.5 rad")
+    rows = narrow.splitlines()
+    assert all(len(r) <= 40 for r in rows) and all(r.startswith(" " * 13) for r in rows[1:])

@@ -10,10 +10,11 @@ import dataclasses
 import math
 import os
 import re
-import textwrap
 from pathlib import Path
 
 from .._defaults import ACCURATE  # the solver defaults, as plain numbers
+from .._text import SUMMARY_WIDTH as SUMMARY_WIDTH  # the printed summary's line width
+from .._text import UNITS, fill
 
 # Literal copies of the library's names: building the parsers imports no JAX.  The
 # library itself (and JAX) is imported where a value is converted or a command runs.
@@ -28,6 +29,8 @@ from ._names import (
 from ._names import THROW_DEFAULTS as THROW_DEFAULTS
 
 PROG = "frisbee"
+THROW_UNITS = UNITS  # of the Throw fields (and of the states and outcomes)
+wrap = fill  # prefix + text, filled to a width (92), continuation lines indented
 
 # What an absent `--flight` means for --coefficients table1/reconstructed: the
 # coefficient row of this flight (the ultimate disc's typical throw in the paper).
@@ -36,7 +39,6 @@ DEFAULT_FLIGHT = "bffl8"
 DEFAULT_TOL = ACCURATE["rtol"]  # simulate's, sensitivity's and fit's rtol and atol
 DEFAULT_MAX_STEPS = ACCURATE["max_steps"]
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
-SUMMARY_WIDTH = 100  # the printed summary's line width
 
 
 class CLIError(Exception):
@@ -65,15 +67,6 @@ def enable_float64() -> None:
     import jax
 
     jax.config.update("jax_enable_x64", True)
-
-
-def wrap(prefix: str, text: str, indent: int | None = None, width: int = 92) -> str:
-    """``prefix + text``, filled to ``width`` with continuation lines indented by
-    ``indent`` (default: the prefix's length)."""
-    indent = len(prefix) if indent is None else indent
-    return textwrap.fill(
-        text, width, initial_indent=prefix, subsequent_indent=" " * indent, break_on_hyphens=False
-    )
 
 
 def one_line(message) -> str:
@@ -380,11 +373,6 @@ def glue_negative_values(argv: list[str]) -> list[str]:
 # time would hold float32 values (x64 is switched on only in main).
 DEFAULT_AIR_DENSITY = ENVIRONMENT_DEFAULTS["air_density"]  # Table 2 [kg/m³]
 DEFAULT_GRAVITY = ENVIRONMENT_DEFAULTS["gravity"]  # Table 2 [m/s²]
-THROW_UNITS = {
-    "speed": "m/s", "launch_angle": "rad", "heading": "rad", "nose": "rad", "roll": "rad",
-    "spin": "rad/s", "height": "m", "x": "m", "y": "m", "phi_dot": "rad/s",
-    "theta_dot": "rad/s", "spin_angle": "rad",
-}  # fmt: skip
 # ---------------------------------------------------------------------------
 # Option groups
 

@@ -15,7 +15,6 @@ from ._names import (
     DEFAULT_DISC,
     DISC_PRESET_NAMES,
     OUTCOME_ALIASES,
-    STATE_NAMES,
 )
 
 RECONSTRUCTED_NOTE = (
@@ -117,9 +116,6 @@ OUTCOME_UNITS = {
     "t_land": "s", "x_land": "m", "y_land": "m", "range": "m", "max_height": "m",
     "lateral": "m", "heading_change": "rad", "time_aloft": "s",
 }  # fmt: skip
-STATE_UNITS = dict(
-    zip(STATE_NAMES, ["m"] * 3 + ["m/s"] * 3 + ["rad"] * 3 + ["rad/s"] * 3, strict=True)
-)
 
 OUTCOMES_HELP = f"""\
 Outcomes (--of; {", ".join(f"{a} = {n}" for a, n in OUTCOME_ALIASES.items())}):

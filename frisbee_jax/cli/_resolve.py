@@ -12,7 +12,6 @@ from .. import (
     COEFFICIENT_SETS,
     DEFAULT_DISC,
     DISC_PRESETS,
-    THROW_FIELDS,
     Coefficients,
     Disc,
     Environment,
@@ -29,8 +28,6 @@ from ._common import (
     DEFAULT_FLIGHT,
     DEFAULT_GRAVITY,
     SUMMARY_WIDTH,
-    THROW_DEFAULTS,
-    THROW_UNITS,
     CLIError,
     WindSpec,
     wrap,
@@ -190,16 +187,8 @@ def context_lines(args, model: Aero, environment_lines, rel: Release | None = No
     wind = []
     if args.wind is not None:
         wind = [wind_line(args.wind, rel.state0) if rel else f"wind         {args.wind.describe()}"]
-    throw = [release_line(rel.throw)] if rel is not None and rel.throw is not None else []
+    throw = [rel.throw.summary_line()] if rel is not None and rel.throw is not None else []
     return [*throw, *model.lines, *wind, *environment_lines]
-
-
-def release_line(throw: Throw) -> str:
-    values = throw.as_dict()
-    main = THROW_FIELDS[:7]  # speed ... height; the others only when not at their default
-    shown = [k for k in THROW_FIELDS if k in main or values[k] != THROW_DEFAULTS[k]]
-    text = ", ".join(f"{k} {values[k]:g} {THROW_UNITS[k]}" for k in shown)
-    return wrap("release      ", text, width=SUMMARY_WIDTH)
 
 
 def wind_line(spec: WindSpec, state0) -> str:

@@ -34,13 +34,6 @@ from ._common import (
     wrap,
     writing,
 )
-from ._design import (
-    DEFAULT_MAX_STEPS,
-    T_END,
-    design_lines,
-    designed_flight,
-    progress_printer,
-)
 from ._help import RECONSTRUCTED_NOTE
 
 # The demo's design: a maximal-range throw on the default disc, a strong backhand
@@ -172,22 +165,13 @@ def _design_range():
         file=sys.stderr,
         flush=True,
     )
-    show, done = progress_printer(objective, DESIGN_STEPS)
-    try:
-        result = design_throw(
-            objective, preset.coefficients, preset.disc, Environment(),
-            free=DESIGN_FREE, fixed=DESIGN_FIXED, starts=DESIGN_STARTS, steps=DESIGN_STEPS,
-            dt=DESIGN_DT, t_end=T_END, rtol=DESIGN_TOL, atol=DESIGN_TOL,
-            max_steps=DEFAULT_MAX_STEPS, progress=show,
-        )  # fmt: skip
-    finally:
-        done()
-    trajectory = None
-    if result.throw is not None:
-        trajectory = designed_flight(
-            result, preset.coefficients, preset.disc, Environment(),
-            t_end=T_END, rtol=DESIGN_TOL, atol=DESIGN_TOL, max_steps=DEFAULT_MAX_STEPS,
-        )  # fmt: skip
+    # The solver settings not given are design_throw's (t_end 20 s, 4096 steps).
+    result = design_throw(
+        objective, preset.coefficients, preset.disc, Environment(), free=DESIGN_FREE,
+        fixed=DESIGN_FIXED, starts=DESIGN_STARTS, steps=DESIGN_STEPS, dt=DESIGN_DT,
+        rtol=DESIGN_TOL, atol=DESIGN_TOL, progress=sys.stderr.isatty(),
+    )  # fmt: skip
+    trajectory = result.flight(preset.coefficients, preset.disc, Environment())
     return result, objective, trajectory
 
 
@@ -198,7 +182,7 @@ def _design_block(result, objective) -> list[str]:
         f"the solver ({_FIXED_TEXT} fixed; {', '.join(DESIGN_FREE)} free)",
         width=SUMMARY_WIDTH,
     )
-    return [head, *design_lines(result, objective, DESIGN_STARTS, DESIGN_STEPS)]
+    return [head, *result.summary_lines(objective, DESIGN_STEPS)]
 
 
 def run(args) -> int:

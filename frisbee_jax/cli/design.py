@@ -1,8 +1,8 @@
 """``frisbee design``: a release designed by gradient descent through the solver
 (:func:`frisbee_jax.design_throw`) for one objective, written as JSON and
 optionally as a figure of the designed flight and the convergence
-(:func:`frisbee_jax.plot.plot_design`).  The summary lines, the progress line and
-the re-simulated flight are shared with ``frisbee demo`` (``_design.py``)."""
+(:func:`frisbee_jax.plot.plot_design`).  The summary lines, the progress bar and
+the re-simulated flight are the library's (:class:`~frisbee_jax.DesignResult`)."""
 
 import argparse
 import sys
@@ -35,13 +35,6 @@ from ._common import (
     wrap,
     write_outputs,
 )
-from ._design import (
-    DEFAULT_MAX_STEPS,
-    T_END,
-    design_lines,
-    designed_flight,
-    progress_printer,
-)
 from ._help import ENVIRONMENT_HELP, MODEL_HELP_NO_FLIGHT, RECONSTRUCTED_NOTE
 from ._names import DEFAULT_BOUNDS, DEFAULT_DISC, DESIGN_FIELDS, THROW_FIELDS
 
@@ -50,6 +43,8 @@ from ._names import DEFAULT_BOUNDS, DEFAULT_DISC, DESIGN_FIELDS, THROW_FIELDS
 
 OBJECTIVES = ("range", "target", "curve", "hover")
 
+T_END = DESIGN["t_end"]  # [s]
+DEFAULT_MAX_STEPS = DESIGN["max_steps"]  # the reverse pass checkpoints this budget
 DEFAULT_STARTS = 8
 DEFAULT_STEPS = 100
 DEFAULT_TOL = DESIGN["rtol"]  # looser than simulate's: every step is a reverse solve
@@ -288,23 +283,17 @@ def run(args) -> int:
             file=sys.stderr,
             flush=True,
         )
-    show, done = progress_printer(objective, args.steps, show_progress(args))
     solver = dict(t_end=args.t_end, rtol=args.rtol, atol=args.atol, max_steps=args.max_steps)
-    try:
-        with library_errors():
-            result = design_throw(
-                objective, model.coefficients, model.disc, env, free=free, fixed=fixed,
-                bounds=bounds, starts=args.starts, steps=args.steps, seed=args.seed, dt=args.dt,
-                progress=show, **solver,
-            )  # fmt: skip
-    finally:
-        done()
+    with library_errors():
+        result = design_throw(
+            objective, model.coefficients, model.disc, env, free=free, fixed=fixed,
+            bounds=bounds, starts=args.starts, steps=args.steps, seed=args.seed, dt=args.dt,
+            progress=show_progress(args), **solver,
+        )  # fmt: skip
     ok = result.throw is not None
 
     def figure(path):
-        flight = None
-        if ok:
-            flight = designed_flight(result, model.coefficients, model.disc, env, **solver)
+        flight = result.flight(model.coefficients, model.disc, env, **solver)
         title = f"{PROG} design {objective.name}: {model.label}"
         fig = plot_design(result, objective, flight, title=title, degrees=args.degrees,
                           environment=env)  # fmt: skip
@@ -320,7 +309,7 @@ def run(args) -> int:
         f"model        {model.label}; dt {args.dt:g} s, t_end {args.t_end:g} s; "
         f"rtol {args.rtol:g}, atol {args.atol:g}; seed {args.seed}",
         *context_lines(args, model, environment_lines),
-        *design_lines(result, objective, args.starts, args.steps),
+        *result.summary_lines(objective, args.steps),
     ]
     if args.coefficients == "reconstructed":
         lines.append(wrap("note: ", RECONSTRUCTED_NOTE, indent=6, width=SUMMARY_WIDTH))

@@ -2,7 +2,6 @@
 initial state) from tracked marker positions, as in the paper's section 3."""
 
 import argparse
-import math
 import sys
 import warnings
 from pathlib import Path
@@ -186,40 +185,6 @@ def _read_flights(paths, n_markers: int) -> list:
     return flights
 
 
-def _table(result, start, paths, truth=None) -> list[str]:
-    """The summary table; ``truth``: the recorded values of synthetic data."""
-    head = f"{'coefficient':<12}{'start':>14}{'fitted':>14}{'std error':>13}{'rel. error':>12}"
-    lines = [head + (f"{'recorded':>14}{'fit error':>11}" if truth else "")]
-    values, errors = result.values_dict(), result.std_errors_dict()
-    for name in result.free:
-        value, err = values[name], errors[name]
-        rel = f"{abs(err / value):12.2%}" if value != 0 and math.isfinite(err) else f"{'-':>12}"
-        line = f"{name:<12}{float(getattr(start, name)):>14.6g}{value:>14.6g} ± {err:<10.3g}{rel}"
-        if truth:
-            off = (value - truth[name]) / err if err > 0 and math.isfinite(err) else math.nan
-            line += f"{truth[name]:>14.6g}{off:>+10.2f}σ"
-        lines.append(line)
-    lines.append("")
-    width = max(len(str(p)) for p in paths)
-    for k, (path, rms) in enumerate(zip(paths, result.rms_per_flight_m, strict=True)):
-        ok = "" if result.simulation_ok[k] else "  (simulation failed)"
-        lines.append(f"flight {k:<3} {str(path):<{width}}  RMS {float(rms):.4g} m{ok}")
-    rms, start_rms, sigma = float(result.rms_m), float(result.rms_start_m), float(result.sigma_m)
-    lines += [
-        f"overall      RMS {rms:.4g} m (start {start_rms:.4g} m; noise "
-        f"estimate {sigma:.4g} m) from {result.n_residuals} residuals, "
-        f"{result.n_parameters} unknowns",
-        f"status       {result.status} after {result.lm_steps} LM steps ({result.seconds:.1f} s)",
-    ]
-    for direction in result.non_identifiable:
-        parts = ", ".join(f"{n} {v:+.2f}" for n, v in direction["direction"].items())
-        lines.append(
-            f"warning      non-identifiable direction (relative singular value "
-            f"{direction['relative_singular_value']:.2g}): {parts}"
-        )
-    return lines
-
-
 def _resolve_free(free, coefficients) -> tuple[str, ...]:
     """``--free`` against the disc's own parameters: ``all`` is every one of them,
     ``paper`` the paper's eight (a linear disc only); a name the disc does not have is
@@ -340,7 +305,7 @@ def run(args) -> int:
             rtol=args.rtol, atol=args.atol, max_steps=args.max_steps,
             max_steps_lm=args.max_lm_steps, progress=False if bar is None else show,
         )  # fmt: skip
-    print("\n".join(["", *_table(result, start, args.flights, truth)]))
+    print("\n".join(["", *result.summary_lines(start, args.flights, truth)]))
 
     title = f"{PROG} fit: {header}"  # plot_fit adds "fit failed: ..." to a failure
     print_written(write_outputs(

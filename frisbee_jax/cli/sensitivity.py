@@ -28,13 +28,11 @@ from ._common import (
 from ._help import (
     ENVIRONMENT_HELP,
     MODEL_HELP,
-    OUTCOME_UNITS,
     OUTCOMES_HELP,
     RECONSTRUCTED_NOTE,
     RELEASE_FORMS_HELP,
-    STATE_UNITS,
 )
-from ._names import ALL_COEFFICIENT_NAMES, DEFAULT_DISC, STATE_NAMES, TABLE_PARAMETER_NAMES
+from ._names import ALL_COEFFICIENT_NAMES, DEFAULT_DISC, TABLE_PARAMETER_NAMES
 
 # The library (and JAX) is imported in run(), so that 'frisbee sensitivity --help'
 # does not import it.
@@ -108,24 +106,6 @@ def add(subparsers) -> None:
     p.set_defaults(run=run)
 
 
-def _number(x: float | None) -> str:
-    return "undefined" if x is None else f"{x:.6g}"
-
-
-def _table(title, names, values, units, gradient, elasticity) -> list[str]:
-    head = f"  {title:<12}{'p':>14} {'':<6}{'df/dp':>14}"
-    if elasticity is not None:
-        head += f"{'elasticity':>14}"
-    lines = [head]
-    for name in names:
-        line = f"  {name:<12}{values[name]:>14.6g} {units.get(name, ''):<6}"
-        line += f"{_number(gradient[name]):>14}"
-        if elasticity is not None:
-            line += f"{_number(elasticity[name]):>14}"
-        lines.append(line)
-    return lines
-
-
 def run(args) -> int:
     from ..io import json_safe, write_json
     from ..sensitivity import sensitivity
@@ -144,27 +124,11 @@ def run(args) -> int:
         if bar is not None and rela is not None:
             bar.set(2)
 
-    field, unit = grad.outcome, OUTCOME_UNITS.get(grad.outcome, "")
     lines = [
         f"{rel.label}; {model.label}; ground on; t_end {args.t_end:g} s",
         *context,
-        f"status       {grad.status}",
-        f"{field:<12} {float(grad.value):.6g} {unit}",
-        "",
-        f"derivatives df/dp of f = {field} [{unit} per unit of p]"
-        + ("; elasticities (p/f) df/dp [-]" if rela else ""),
+        *grad.summary_lines(rel.state0, model.coefficients, rela, largest=N_LARGEST),
     ]
-    state_values = dict(zip(STATE_NAMES, map(float, rel.state0), strict=True))
-    el_state = rela.state_dict() if rela else None
-    el_coef = rela.coefficients_dict() if rela else None
-    lines += _table("state", STATE_NAMES, state_values, STATE_UNITS, grad.state_dict(), el_state)
-    names = tuple(model.coefficients.parameter_names)  # a linear or a table disc's
-    values = model.coefficients.as_dict()
-    lines += _table("coefficient", names, values, {}, grad.coefficients_dict(), el_coef)
-    if rela:
-        defined = [(n, e) for n, e in {**el_state, **el_coef}.items() if e is not None]
-        ranked = sorted(defined, key=lambda ne: -abs(ne[1]))[:N_LARGEST]
-        lines.append("largest      " + ", ".join(f"{n} {e:+.3g}" for n, e in ranked))
     if args.coefficients == "reconstructed":
         lines.append("note: " + RECONSTRUCTED_NOTE)
     print("\n".join(lines))

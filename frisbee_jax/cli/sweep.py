@@ -340,27 +340,14 @@ def run(args) -> int:
     figure = plot_sweep(result, args.of, columns, varied, title=what) if args.plot else None
     written = [str(args.csv), *write_outputs((args.plot, lambda p: save_figure(figure, p)))]
 
-    counts = {label: labels.count(label) for label in sorted(set(labels))}
-    landed, not_landed = counts.pop("landed", 0), counts.pop("not_landed", 0)
-    failed = sum(counts.values())
-    reasons = ", ".join(f"{k} {v}" for k, v in counts.items())
+    shown = list(varied) if varied is not None else list(STATE_NAMES)
     lines = [
         f"sweep        {n} throws: {what}",
         f"model        {model.label}; t_end {args.t_end:g} s; rtol {args.rtol:g}, "
         f"atol {args.atol:g}",
         *context_lines(args, model, environment_lines),
-        f"status       {landed} landed, {not_landed} not_landed, {failed} failed"
-        + (f" ({reasons})" if failed else ""),
+        *result.summary_lines(args.of, {k: columns[k] for k in shown}, width=SUMMARY_WIDTH),
     ]
-    if not result.landed.any():
-        lines.append(f"best {args.of:<8}- (no throw landed)")
-    else:
-        best = int(np.argmax(np.where(result.landed, getattr(result.outcomes, args.of), -np.inf)))
-        shown = list(varied) if varied is not None else list(STATE_NAMES)
-        at = ", ".join(f"{k} {columns[k][best]:.6g}" for k in shown)
-        value = f"{getattr(result.outcomes, args.of)[best]:.6g} {OUTCOME_UNITS.get(args.of, '')}"
-        best_text = f"{value} at row {best + 1}: {at}"
-        lines.append(wrap(f"best {args.of:<8}", best_text, indent=13, width=SUMMARY_WIDTH))
     if args.coefficients == "reconstructed":
         lines.append(wrap("note: ", RECONSTRUCTED_NOTE, indent=6, width=SUMMARY_WIDTH))
     if table.resumed:
@@ -373,7 +360,9 @@ def run(args) -> int:
         "wrote        " + ", ".join(written),
     ]
     print("\n".join(lines))
-    if failed:
-        message = f"{PROG}: {failed} of {n} throws failed ({reasons}); see the status column"
-        print(message, file=sys.stderr)
+    failures = result.failures()
+    if failures:
+        reasons = ", ".join(f"{k} {v}" for k, v in failures.items())
+        print(f"{PROG}: {sum(failures.values())} of {n} throws failed ({reasons}); see the "
+              "status column", file=sys.stderr)  # fmt: skip
     return 0
