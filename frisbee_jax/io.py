@@ -21,6 +21,12 @@ The library and the command line read and write files only through this module:
   :func:`write_markers_json`).
 * **JSON** of results: strict JSON, non-finite numbers as ``null`` (:func:`json_safe`,
   :func:`write_json`).
+* **synth record** (``frisbee synth --csv PATH`` writes ``PATH.json``, ``frisbee fit``
+  reads it): what made a synthetic flight CSV, ``{"format": "frisbee synth record",
+  "version": 1, "data", "model": {"disc", "coefficients", "flight", "flight_mode",
+  "files", "label", "values"}, "environment": {"air_density", "gravity", "wind"},
+  "release", "markers", "sampling", "solver"}`` (:func:`synth_record_path`,
+  :func:`read_synth_record`, :func:`same_synth_setup`).
 
 The disc and coefficients files are the format of ``discs.py``.
 
@@ -76,6 +82,11 @@ __all__ = [
     "write_markers_json",
     "trajectory_summary",
     "presets_summary",
+    "SYNTH_RECORD_FORMAT",
+    "SYNTH_RECORD_VERSION",
+    "synth_record_path",
+    "read_synth_record",
+    "same_synth_setup",
 ]
 
 CSV_HEADER: tuple[str, ...] = ("t", *STATE_NAMES)
@@ -476,3 +487,65 @@ def write_markers_json(path: str | os.PathLike, markers: Float[ArrayLike, "m 3"]
     """Writes a marker file atomically."""
     m = check_markers(markers)
     write_text(path, json.dumps({"markers": m.tolist()}, indent=2) + "\n")
+
+
+# ---------------------------------------------------------------------------
+# The synth record
+
+SYNTH_RECORD_FORMAT = "frisbee synth record"
+SYNTH_RECORD_VERSION = 1
+_WIND_KEYS = ("speed", "direction_deg", "ref_height", "roughness")  # ref_height, roughness: log
+
+
+def synth_record_path(csv: str | os.PathLike) -> Path:
+    """The synth record of the flight CSV ``csv``: ``csv`` with ``.json`` appended."""
+    csv = Path(csv)
+    return csv.with_name(csv.name + ".json")
+
+
+def read_synth_record(csv: str | os.PathLike) -> dict | None:
+    """The synth record beside the flight CSV ``csv`` (:func:`synth_record_path`), or
+    None when there is none.
+
+    Raises:
+        ValueError: one line naming the record, for a file that cannot be read, is
+            not a synth record, has another version or lacks what a fit needs (the
+            model's keys, a finite air density and gravity, a wind of the keys
+            ``speed``, ``direction_deg`` and optionally ``ref_height``, ``roughness``).
+    """
+    path = synth_record_path(csv)
+    if not path.exists():
+        return None
+    where = f"synth record {str(path)!r}"
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as e:
+        raise ValueError(f"cannot read {where}: {e}") from None
+    if not (isinstance(record, dict) and record.get("format") == SYNTH_RECORD_FORMAT):
+        raise ValueError(f"{where} is not a record of 'frisbee synth'; move it away to fit {csv}")
+    if record.get("version") != SYNTH_RECORD_VERSION:
+        raise ValueError(
+            f"{where} has version {record.get('version')!r}; expected {SYNTH_RECORD_VERSION}"
+        )
+    try:
+        model, env = record["model"], record["environment"]
+        for key in ("disc", "coefficients", "flight", "flight_mode", "values"):
+            model[key]  # noqa: B018 (a KeyError names the missing key)
+        for key in ("air_density", "gravity"):
+            if not math.isfinite(float(env[key])):
+                raise ValueError(f"environment {key} is not finite")
+        wind = env.get("wind")
+        if wind is not None and not (set(_WIND_KEYS[:2]) <= set(wind) <= set(_WIND_KEYS)):
+            raise ValueError(f"wind needs {', '.join(_WIND_KEYS[:2])} (and at most "
+                             f"{', '.join(_WIND_KEYS[2:])}), got {', '.join(wind)}")  # fmt: skip
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(f"{where} is malformed ({e}); move it away to fit {csv}") from None
+    return record
+
+
+def same_synth_setup(a: dict, b: dict) -> bool:
+    """Whether two synth records have the same model and environment."""
+    keys = ("disc", "coefficients", "flight", "flight_mode", "values")
+    return {k: a["model"][k] for k in keys} == {k: b["model"][k] for k in keys} and (
+        a["environment"] == b["environment"]
+    )

@@ -226,3 +226,42 @@ def test_bad_marker_files(tmp_path, text, message):
         read_markers_json(_write(tmp_path, text, "m.json"))
     with pytest.raises(ValueError, match="cannot read marker file"):
         read_markers_json(tmp_path / "missing.json")
+
+
+def test_synth_record_beside_a_flight_csv(tmp_path):
+    # The record 'frisbee synth' writes beside PATH (PATH.json) and 'frisbee fit'
+    # reads: None without one; a one-line ValueError naming it when it is unreadable,
+    # of another program or version, or lacks what a fit needs.
+    import re
+
+    from frisbee_jax.io import read_synth_record, same_synth_setup, synth_record_path
+
+    csv = tmp_path / "s.csv"
+    path = synth_record_path(csv)
+    assert path == tmp_path / "s.csv.json" and read_synth_record(csv) is None
+    record = {
+        "format": "frisbee synth record", "version": 1, "data": "s.csv",
+        "model": {"disc": None, "coefficients": "table1", "flight": "bffl8",
+                  "flight_mode": True, "values": {"C_lo": 1.17}},
+        "environment": {"air_density": 1.23, "gravity": 9.7935,
+                        "wind": {"speed": 2.0, "direction_deg": 90.0}},
+    }  # fmt: skip
+    path.write_text(json.dumps(record))
+    assert read_synth_record(csv) == record and same_synth_setup(record, record)
+    other = {**record, "environment": {**record["environment"], "gravity": 9.81}}
+    assert not same_synth_setup(record, other)
+    bad = {
+        "{": "cannot read synth record",
+        json.dumps({"format": "x"}): "is not a record of 'frisbee synth'; move it away",
+        json.dumps({**record, "version": 2}): "has version 2; expected 1",
+        json.dumps({**record, "model": {}}): "is malformed ('disc'); move it away to fit",
+        json.dumps({**record, "environment": {**other["environment"], "gravity": "inf"}}):
+            "is malformed (environment gravity is not finite)",
+        json.dumps({**record, "environment": {**other["environment"], "wind": {"speed": 1}}}):
+            "is malformed (wind needs speed, direction_deg",
+    }  # fmt: skip
+    for text, message in bad.items():
+        path.write_text(text)
+        with pytest.raises(ValueError, match=re.escape(message)) as e:
+            read_synth_record(csv)
+        assert "\n" not in str(e.value) and str(path) in str(e.value)

@@ -23,6 +23,7 @@ from ._common import (
     PROG,
     CLIError,
     Formatter,
+    WindSpec,
     add_environment_options,
     add_markers_option,
     add_model_options,
@@ -222,24 +223,46 @@ def _perturbed(coefficients, free, fraction: float):
 def _recorded_setup(args):
     """The synth record shared by the flights, or None (some flight has none, or the
     model is given): raises CLIError for flights made with different models."""
-    from ._record import read_record, record_path, same_setup
+    from ..io import read_synth_record, same_synth_setup, synth_record_path
 
-    records = [read_record(path) for path in args.flights]
+    with library_errors():
+        records = [read_synth_record(path) for path in args.flights]
     given = [r for r in records if r is not None]
     if not given or args.disc is not None or args.coefficients is not None:
         return None
     if len(given) < len(records):
         missing = next(p for p, r in zip(args.flights, records, strict=True) if r is None)
         raise CLIError(
-            f"{missing} has no synth record ({record_path(missing).name}) but other flights "
+            f"{missing} has no synth record ({synth_record_path(missing).name}) but other flights "
             "have: give the start model with --disc or --coefficients"
         )
-    if not all(same_setup(given[0], r) for r in given[1:]):
+    if not all(same_synth_setup(given[0], r) for r in given[1:]):
         raise CLIError(
             "the flights were synthesised with different models or environments: give the "
             "start model with --disc or --coefficients"
         )
     return given[0]
+
+
+def _recorded_model(record: dict):
+    """An options namespace for :func:`._resolve.aero` that rebuilds the recorded
+    model (a recorded file is looked for as given, then where it was at synth time)."""
+    model = record["model"]
+    specs = {}
+    for option in ("disc", "coefficients"):
+        spec = model[option]
+        if spec is not None and not Path(spec).exists() and option in model.get("files", {}):
+            spec = model["files"][option]
+        specs[option] = spec
+    return argparse.Namespace(**specs), model["flight"], bool(model["flight_mode"])
+
+
+def _recorded_env(record: dict):
+    from ..parameters import Environment
+
+    env = record["environment"]
+    wind = {} if env.get("wind") is None else {"wind": WindSpec(**env["wind"]).wind()}
+    return Environment(air_density=env["air_density"], gravity=env["gravity"], **wind)
 
 
 def _environment_given(args) -> bool:
@@ -250,17 +273,15 @@ def _environment_given(args) -> bool:
 def run(args) -> int:
     import numpy as np
 
-    from ._record import coefficient_values, environment_from, model_args
-
     markers, markers_label = markers_from(args.markers)
     record = _recorded_setup(args)
     notes = []
     if record is None:
         model = aero(args, DEFAULT_FLIGHT, flight_mode=False)
     else:
-        spec, flight, flight_mode = model_args(record)
+        spec, flight, flight_mode = _recorded_model(record)
         model = aero(spec, flight, flight_mode=flight_mode)
-        if coefficient_values(model.coefficients) != record["model"]["values"]:
+        if model.coefficients.as_dict() != record["model"]["values"]:
             notes.append(
                 f"warning      the model {model.label} differs from the one recorded by "
                 "'frisbee synth' (its values changed since)"
@@ -269,7 +290,7 @@ def run(args) -> int:
         if recorded_markers.shape != markers.shape or not np.allclose(recorded_markers, markers):
             notes.append("warning      --markers differs from the markers recorded by synth")
     if record is not None and not _environment_given(args):
-        env, environment_lines = environment_from(record), ["environment  as recorded by synth"]
+        env, environment_lines = _recorded_env(record), ["environment  as recorded by synth"]
     else:
         env, environment_lines = environment(args)
     perturb = args.perturb

@@ -136,10 +136,9 @@ def add(subparsers) -> None:
 def run(args) -> int:
     import numpy as np
 
-    from ..io import write_flight_csv, write_json, write_markers_json
+    from ..io import synth_record_path, write_flight_csv, write_json, write_markers_json
     from ..markers import synthesize
     from ..presets import paper_flight
-    from ._record import record_path, synth_record
     from ._resolve import resolve
 
     if args.csv is None and args.write_markers is None:
@@ -193,10 +192,48 @@ def run(args) -> int:
         print(f"{PROG}: synth failed: no sample could be simulated", file=sys.stderr)
         return 1
 
-    record = synth_record(args, rel, model, env, markers, duration=duration, ground=ground)
+    record = _record(args, rel, model, env, markers, duration=duration, ground=ground)
     print_written(write_outputs(
         (args.csv, lambda path: write_flight_csv(path, data)),
-        (record_path(args.csv), lambda path: write_json(path, record)),
+        (synth_record_path(args.csv), lambda path: write_json(path, record)),
         write_markers,
     ))  # fmt: skip
     return 0
+
+
+def _record(args, rel, model, env, markers, *, duration: float, ground: bool) -> dict:
+    """The synth record of this run (:func:`frisbee_jax.io.read_synth_record`): the
+    model as the options that chose it and its values, so that ``fit`` rebuilds the
+    same model and can check that the values still agree."""
+    import dataclasses
+
+    from ..io import SYNTH_RECORD_FORMAT, SYNTH_RECORD_VERSION
+    from ..state import STATE_NAMES
+
+    files = {}
+    for option in ("disc", "coefficients"):
+        spec = getattr(args, option)
+        if spec is not None and Path(spec).exists():
+            files[option] = str(Path(spec).resolve())
+    return {
+        "format": SYNTH_RECORD_FORMAT,
+        "version": SYNTH_RECORD_VERSION,
+        "data": args.csv.name,
+        "model": {
+            "disc": args.disc, "coefficients": args.coefficients, "flight": rel.flight_name,
+            "flight_mode": rel.flight_mode, "files": files, "label": model.label,
+            "values": model.coefficients.as_dict(),
+        },
+        "environment": {
+            "air_density": float(env.air_density), "gravity": float(env.gravity),
+            "wind": None if args.wind is None else dataclasses.asdict(args.wind),
+        },
+        "release": {
+            "label": rel.label,
+            "state0": dict(zip(STATE_NAMES, map(float, rel.state0), strict=True)),
+        },
+        "markers": [[float(v) for v in row] for row in markers],
+        "sampling": {"rate": args.rate, "duration": duration, "noise": args.noise,
+                     "seed": args.seed, "ground": ground},
+        "solver": {"rtol": args.rtol, "atol": args.atol, "max_steps": args.max_steps},
+    }  # fmt: skip
