@@ -56,7 +56,9 @@ def random_throws(n: int, seed: int = SEED) -> fj.Throw:
     rng = np.random.default_rng(seed)
     drawn = {k: rng.uniform(lo, hi, n) for k, (lo, hi) in THROW_RANGES.items()}
     default = fj.Throw()
-    fields = {f: drawn.get(f, np.full(n, float(getattr(default, f)))) for f in fj.THROW_FIELDS}
+    fields = {
+        f: drawn.get(f, np.full(n, float(getattr(default, f)))) for f in fj.throw.THROW_FIELDS
+    }
     return fj.Throw(**fields)
 
 
@@ -81,7 +83,7 @@ _TINY_SPEED2 = 1e-20
 
 def numpy_parameters(coefficients, disc, environment):
     """Plain-float parameters for :func:`numpy_vector_field`."""
-    c = {n: float(getattr(coefficients, n)) for n in fj.ALL_COEFFICIENT_NAMES}
+    c = {n: float(getattr(coefficients, n)) for n in fj.aerodynamics.ALL_COEFFICIENT_NAMES}
     c.update(coefficients.options())
     p = {n: float(getattr(disc, n)) for n in ("mass", "I_axial", "I_diametral", "diameter", "area")}
     p["rho"] = float(environment.air_density)

@@ -51,7 +51,7 @@ T_END = 20.0
 
 
 def write_states(path, y0s):
-    names = ",".join(fj.STATE_NAMES)
+    names = ",".join(fj.state.STATE_NAMES)
     np.savetxt(path, y0s, delimiter=",", header=names, comments="", fmt="%.17g")
 
 

@@ -24,7 +24,7 @@ def plot_coefficients(presets, *, title: str | None = None, n: int = 721):
     disc's nodes are marked.
 
     Args:
-        presets: :class:`~frisbee_jax.DiscPreset` objects (or ``(label,
+        presets: :class:`~frisbee_jax.discs.DiscPreset` objects (or ``(label,
             coefficients)`` pairs).
         title: the figure title.
         n: points per curve.

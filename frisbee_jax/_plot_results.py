@@ -174,7 +174,7 @@ def plot_fit(flights, result, names=None, *, title=None):
     (Fig. 4).  A fit that did not succeed says so in red in the title.
 
     Args:
-        flights: the :class:`~frisbee_jax.MarkerData` of each flight.
+        flights: the :class:`~frisbee_jax.markers.MarkerData` of each flight.
         result: the :class:`~frisbee_jax.FitResult` of fitting them.
         names: a name per flight for the panel titles (e.g. its file), or None.
         title: figure title.

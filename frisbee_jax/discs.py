@@ -616,9 +616,9 @@ def disc_from_dict(data, where: str = "disc file") -> DiscPreset:
     are those of :class:`~frisbee_jax.TableCoefficients` (C_M positive nose-up).
     ``rates`` is optional: without it every rate term is zero; ``"rates": "NAME"``
     takes the preset NAME's rate terms; an object names all four of
-    :data:`~frisbee_jax.RATE_NAMES` (the thesis's convention) and optionally
+    :data:`~frisbee_jax.tables.RATE_NAMES` (the thesis's convention) and optionally
     ``"C_R_table": {"alpha_deg", "advance_ratio", "C_R"}`` (a
-    :class:`~frisbee_jax.RollTable`, ``C_R[i][j]`` at ``alpha_deg[i]``,
+    :class:`~frisbee_jax.tables.RollTable`, ``C_R[i][j]`` at ``alpha_deg[i]``,
     ``advance_ratio[j]``).  ``notes`` (a string) is optional.
 
     A **linear disc** has ``"coefficients"`` (a coefficients-file object,

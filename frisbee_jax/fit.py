@@ -662,13 +662,13 @@ def fit(
     """Fits shared coefficients and per-flight initial states to marker tracks.
 
     Args:
-        flights: one :class:`~frisbee_jax.MarkerData` or a sequence of them.
+        flights: one :class:`~frisbee_jax.markers.MarkerData` or a sequence of them.
         markers: body-frame marker positions [m], shape (n_markers, 3).
         start_coefficients: the starting guess; coefficients not in ``free`` keep
             these values, and its static options define the model.
         free: names of the coefficients to estimate (from the start coefficients'
-            ``parameter_names``: :data:`~frisbee_jax.ALL_COEFFICIENT_NAMES`, or for a
-            table disc :data:`~frisbee_jax.TABLE_PARAMETER_NAMES`, its table scales
+            ``parameter_names``: :data:`~frisbee_jax.aerodynamics.ALL_COEFFICIENT_NAMES`, or for a
+            table disc :data:`~frisbee_jax.tables.TABLE_PARAMETER_NAMES`, its table scales
             and rate terms), or ``"all"``; default the paper's eight.
         disc, environment: the model (``None``: Table 2 defaults).
         initial_states: per flight, a starting state (:class:`State` or 12-vector)

@@ -3,7 +3,7 @@
 The library and the command line read and write files only through this module:
 
 * **trajectory CSV** (``frisbee simulate --csv``): the header ``t`` and the 12
-  :data:`~frisbee_jax.STATE_NAMES`, one row per output time (``Trajectory.rows()``,
+  :data:`~frisbee_jax.state.STATE_NAMES`, one row per output time (``Trajectory.rows()``,
   :func:`write_csv`); its JSON summary (:func:`trajectory_summary`).
 * **states CSV** (``frisbee sweep --states``): a header naming the 12 state columns
   in any order, one release state per row (:func:`read_states_csv`).
@@ -394,7 +394,7 @@ def read_flight_csv(path: str | os.PathLike, n_markers: int) -> MarkerData:
             in ``0 … n_markers − 1``.
 
     Returns:
-        The :class:`~frisbee_jax.MarkerData`, rows in file order (NaN rows dropped).
+        The :class:`~frisbee_jax.markers.MarkerData`, rows in file order (NaN rows dropped).
 
     Raises:
         ValueError: one message naming the problem: missing or unknown columns

@@ -125,7 +125,7 @@ def marker_positions(
     """Inertial positions of body-fixed markers, ``r_cm + R_NC(φ, θ, γ) m_C``.
 
     Args:
-        states: 12-states ordered as :data:`~frisbee_jax.STATE_NAMES`, shape (12,)
+        states: 12-states ordered as :data:`~frisbee_jax.state.STATE_NAMES`, shape (12,)
             or (n_times, 12).
         markers: body-frame (C) marker positions [m], shape (n_markers, 3).
 

@@ -24,6 +24,8 @@ plot.
   Fig. 3) and the residuals (Fig. 4);
 * :func:`plot_sweep` — an outcome over a sweep's grid (heat map, line or
   histogram);
+* :func:`plot_coefficients` — C_L, C_D and C_M of discs against the angle of
+  attack (``frisbee discs --plot``);
 * :func:`save_figure` — an atomic write to png, pdf or svg; :func:`show` — a
   figure as a PNG in a notebook.
 
@@ -45,6 +47,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING
 
+from ._plot_discs import plot_coefficients
 from ._plot_flight import plot_flight, plot_path, plot_states
 from ._plot_results import plot_design, plot_fit, plot_sweep
 
@@ -58,6 +61,7 @@ __all__ = [
     "plot_design",
     "plot_fit",
     "plot_sweep",
+    "plot_coefficients",
     "save_figure",
     "show",
 ]

@@ -60,7 +60,7 @@ def test_general_code_is_the_paper_model_pointwise(flight, which):
     c = fj.paper_flight(flight).coefficients(which)
     assert c.is_paper_model
     for y in _random_states(20):
-        F, M = fj.aero_forces_moments(y, c, DISC, ENV)
+        F, M = fj.aerodynamics.aero_forces_moments(y, c, DISC, ENV)
         F_ref, M_ref = _paper_aero(y, c, DISC, ENV)
         # Same formula, different algebra: agreement to round-off.
         np.testing.assert_allclose(F, F_ref, rtol=1e-12, atol=1e-12)
@@ -93,7 +93,7 @@ def test_general_model_with_zero_extras_gives_the_paper_trajectories():
         ref = diffrax.diffeqsolve(
             diffrax.ODETerm(_paper_vector_field), diffrax.Tsit5(), 0.0, 1.0, None,
             flight.state0.to_array(), args=(c, DISC, ENV),
-            saveat=diffrax.SaveAt(ts=fj.output_times(1.0, 0.05)),
+            saveat=diffrax.SaveAt(ts=fj.simulation.output_times(1.0, 0.05)),
             stepsize_controller=diffrax.PIDController(rtol=1e-12, atol=1e-12), max_steps=100_000,
         )  # fmt: skip
         # Both integrate the same equations at 1e-12; the states agree to ~1e-12
@@ -108,7 +108,7 @@ def _with(c, **changes):
 def test_pitching_moment_at_zero_alpha():
     c = _with(fj.Coefficients.zero(), C_M0=0.08)
     y = jnp.zeros(12).at[3].set(10.0)  # flat, forward, alpha = 0, no rotation
-    F, M = fj.aero_forces_moments(y, c, DISC, ENV)
+    F, M = fj.aerodynamics.aero_forces_moments(y, c, DISC, ENV)
     qAd = 0.5 * 1.23 * 100.0 * DISC.area * DISC.diameter
     np.testing.assert_allclose(M, [0.0, qAd * 0.08, 0.0], atol=1e-14)  # about d2 = b2 here
 
@@ -120,7 +120,9 @@ def test_drag_minimum_at_the_zero_lift_angle():
 
     def drag(alpha):  # air-relative velocity at angle of attack alpha, V = 10 m/s
         u, w = 10 * jnp.cos(alpha), -10 * jnp.sin(alpha)
-        F, _ = fj.aero_forces_moments(jnp.zeros(12).at[3].set(u).at[5].set(w), c, DISC, ENV)
+        F, _ = fj.aerodynamics.aero_forces_moments(
+            jnp.zeros(12).at[3].set(u).at[5].set(w), c, DISC, ENV
+        )
         v_hat = jnp.array([jnp.cos(alpha), 0.0, -jnp.sin(alpha)])
         return -F @ v_hat  # drag is the force component along -v
 
@@ -134,7 +136,7 @@ def test_drag_minimum_at_the_zero_lift_angle():
 def test_spin_down_proportional_to_dynamic_pressure():
     c = fj.Coefficients(*([0.0] * 7), 1e-5, spin_down="dynamic_pressure")
     y = jnp.zeros(12).at[3].set(12.0).at[11].set(-50.0)
-    _, M = fj.aero_forces_moments(y, c, DISC, ENV)
+    _, M = fj.aerodynamics.aero_forces_moments(y, c, DISC, ENV)
     qAd = 0.5 * 1.23 * 144.0 * float(DISC.area * DISC.diameter)
     sigma = float(np.sqrt(DISC.diameter / ENV.gravity))
     assert float(M[2]) == pytest.approx(-qAd * 1e-5 * sigma * -50.0, rel=1e-12)
@@ -146,14 +148,20 @@ def test_separate_roll_and_pitch_damping():
     y = jnp.zeros(12).at[3].set(10.0).at[9].set(2.0).at[10].set(3.0)  # omega1 = 2, omega2 = 3
     qAd = 0.5 * 1.23 * 100.0 * DISC.area * DISC.diameter
     sigma = float(np.sqrt(DISC.diameter / ENV.gravity))
-    _, M = fj.aero_forces_moments(y, _with(fj.Coefficients.zero(), C_Rp=0.01), DISC, ENV)
+    _, M = fj.aerodynamics.aero_forces_moments(
+        y, _with(fj.Coefficients.zero(), C_Rp=0.01), DISC, ENV
+    )
     np.testing.assert_allclose(M, [-qAd * 0.01 * sigma * 2.0, 0.0, 0.0], atol=1e-14)
-    _, M = fj.aero_forces_moments(y, _with(fj.Coefficients.zero(), C_Mq=0.01), DISC, ENV)
+    _, M = fj.aerodynamics.aero_forces_moments(
+        y, _with(fj.Coefficients.zero(), C_Mq=0.01), DISC, ENV
+    )
     np.testing.assert_allclose(M, [0.0, -qAd * 0.01 * sigma * 3.0, 0.0], atol=1e-14)
     # At zero in-plane speed the roll/pitch distinction is undefined; the average
     # (isotropic) damping remains, finite.
     y0 = jnp.zeros(12).at[5].set(-10.0).at[9].set(2.0)
-    _, M = fj.aero_forces_moments(y0, _with(fj.Coefficients.zero(), C_Rp=0.01), DISC, ENV)
+    _, M = fj.aerodynamics.aero_forces_moments(
+        y0, _with(fj.Coefficients.zero(), C_Rp=0.01), DISC, ENV
+    )
     np.testing.assert_allclose(M, [-qAd * 0.005 * sigma * 2.0, 0.0, 0.0], atol=1e-14)
 
 

@@ -83,7 +83,7 @@ def test_traced_bad_input_is_a_status_not_a_nan():
     trajs = jax.vmap(lambda y: fj.simulate(y, C, dt=None))(
         jnp.stack([Y0, Y0.at[5].set(jnp.nan), Y0.at[7].set(jnp.pi / 2), Y0.at[2].set(-1.0)])
     )
-    names = [fj.status_name(s) for s in trajs.status]
+    names = [fj.simulation.status_name(s) for s in trajs.status]
     assert names == ["landed", "invalid_input", "landed", "invalid_input"]
     assert np.all(np.isfinite(np.asarray(trajs.y_final)))
 
@@ -132,7 +132,7 @@ def test_flat_fall_stays_on_the_axis():
 
 def test_output_grid_ends_exactly_at_t_end():
     # 0.3 / 0.1 is not exact in binary: the grid must still end at t_end, not past it.
-    ts = fj.output_times(0.3, 0.1)
+    ts = fj.simulation.output_times(0.3, 0.1)
     assert ts.shape == (4,) and float(ts[-1]) == 0.3
 
 
@@ -233,12 +233,12 @@ def test_rule_error_for_the_cli():
 
 def test_each_status_has_a_label_and_a_message():
     assert [int(s) for s in fj.Status] == list(range(len(fj.Status)))
-    assert tuple(s.label for s in fj.Status) == fj.STATUS_NAMES  # the CSV/JSON names
+    assert tuple(s.label for s in fj.Status) == fj.simulation.STATUS_NAMES  # the CSV/JSON names
     for status in fj.Status:
         assert status.label and status.message.strip() and "\n" not in status.message
         assert fj.Status.from_label(status.label) is status
         assert fj.Status.from_label(status.outcome_label) is status
-        assert fj.status_name(status) == status.label
+        assert fj.simulation.status_name(status) == status.label
     assert fj.Status.REACHED_T_END.outcome_label == "not_landed"
     with pytest.raises(ValueError, match="unknown status 'flying'"):
         fj.Status.from_label("flying")

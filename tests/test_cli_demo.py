@@ -19,8 +19,8 @@ def test_demo_designs_a_throw_and_writes_plots_csvs_and_table(tmp_path, capsys):
     assert main(["demo", "--out", str(out_dir)]) == 0
     captured = capsys.readouterr()
     out = captured.out
-    names = {f"{f}_{w}.csv" for f in fj.FLIGHTS for w in fj.COEFFICIENT_SETS}
-    names |= {f"{f}_{kind}.png" for f in fj.FLIGHTS for kind in ("states", "path")}
+    names = {f"{f}_{w}.csv" for f in fj.presets.FLIGHTS for w in fj.presets.COEFFICIENT_SETS}
+    names |= {f"{f}_{kind}.png" for f in fj.presets.FLIGHTS for kind in ("states", "path")}
     names |= {"design_range.json", "design_range.png"}
     assert set(os.listdir(out_dir)) == names | {"summary.txt"}
 

@@ -20,6 +20,7 @@ import frisbee_jax as fj
 from frisbee_jax.cli import design as cli_design
 from frisbee_jax.cli import main
 from frisbee_jax.design import RandomSearchBest
+from frisbee_jax.outcomes import OUTCOME_NAMES, flight_outcomes
 from tests.helpers import PNG_SIGNATURE, ULTRASTAR, assert_one_error_line
 
 TARGET_X, TARGET_Y = 25.0, 3.0
@@ -28,7 +29,7 @@ TARGET = [
     "--bounds", "height=0.8:1.6", "--bounds", "roll=-0.5:0.5", "--starts", "2", "--steps", "5",
 ]  # fmt: skip
 FREE = ("launch_angle", "heading", "nose", "roll", "height")  # DESIGN_FIELDS minus the fixed
-BOUNDS = {**fj.DEFAULT_BOUNDS, "height": (0.8, 1.6), "roll": (-0.5, 0.5)}
+BOUNDS = {**fj.design.DEFAULT_BOUNDS, "height": (0.8, 1.6), "roll": (-0.5, 0.5)}
 JSON_KEYS = {"objective", "value", "throw", "state0", "outcome", "random_search_best",
              "history", "status"}  # fmt: skip
 THROW_DEFAULTS = fj.Throw().as_dict()
@@ -51,22 +52,22 @@ def test_target_json_keeps_the_fixed_fields_and_the_bounds(target_run):
     assert JSON_KEYS <= set(result)
     assert result["objective"] == "target" and result["status"] == "landed"
     throw = result["throw"]
-    assert set(throw) == set(fj.THROW_FIELDS)
+    assert set(throw) == set(fj.throw.THROW_FIELDS)
     # Fixed fields are exactly the given values; the rest that are not free keep the
     # Throw defaults exactly.
     assert throw["speed"] == 18.0 and throw["spin"] == -70.0
-    for name in set(fj.THROW_FIELDS) - set(FREE) - {"speed", "spin"}:
+    for name in set(fj.throw.THROW_FIELDS) - set(FREE) - {"speed", "spin"}:
         assert throw[name] == THROW_DEFAULTS[name], name
     # Free fields (and the random search's best) stay inside the bounds: --bounds for
     # height and roll, the defaults for the others.
     rs = result["random_search_best"]
-    assert set(rs["throw"]) == set(fj.THROW_FIELDS)  # the whole release, as "throw"
+    assert set(rs["throw"]) == set(fj.throw.THROW_FIELDS)  # the whole release, as "throw"
     assert rs["throw"]["speed"] == 18.0 and rs["throw"]["spin"] == -70.0
     for name in FREE:
         lo, hi = BOUNDS[name]
         assert lo <= throw[name] <= hi, name
         assert lo <= rs["throw"][name] <= hi, name
-    assert list(result["state0"]) == list(fj.STATE_NAMES)
+    assert list(result["state0"]) == list(fj.state.STATE_NAMES)
     # The history is the best loss so far: one entry per step, never increasing; the
     # reported value is its last entry (the same flight re-simulated: rounding only).
     history = result["history"]
@@ -85,7 +86,7 @@ def test_target_throw_resimulated_reproduces_the_outcome(target_run):
     _, result, _, _, _ = target_run
     throw = fj.Throw(**result["throw"])
     y0 = throw.to_state().to_array()
-    for name, value in zip(fj.STATE_NAMES, y0, strict=True):
+    for name, value in zip(fj.state.STATE_NAMES, y0, strict=True):
         assert result["state0"][name] == pytest.approx(float(value), abs=1e-12)
     # The CLI's defaults: the ultrastar disc, still air, dt 0.05 s, t_end 20 s,
     # rtol = atol = 1e-6 and design_throw's max_steps.  The JSON holds the floats in
@@ -95,8 +96,8 @@ def test_target_throw_resimulated_reproduces_the_outcome(target_run):
         atol=1e-6, max_steps=4096,
     )  # fmt: skip
     assert traj.status_name == "landed"
-    outcomes = fj.flight_outcomes(traj, y0)
-    for name in fj.OUTCOME_NAMES:
+    outcomes = flight_outcomes(traj, y0)
+    for name in OUTCOME_NAMES:
         assert float(getattr(outcomes, name)) == pytest.approx(result["outcome"][name], abs=1e-9)
 
 
@@ -126,10 +127,10 @@ def test_hover_with_explicit_free_fields(tmp_path, capsys):
     out = capsys.readouterr().out
     result = json.loads(js.read_text())
     throw = result["throw"]
-    for name in set(fj.THROW_FIELDS) - {"speed", "launch_angle"}:
+    for name in set(fj.throw.THROW_FIELDS) - {"speed", "launch_angle"}:
         assert throw[name] == THROW_DEFAULTS[name], name
     for name in ("speed", "launch_angle"):
-        lo, hi = fj.DEFAULT_BOUNDS[name]
+        lo, hi = fj.design.DEFAULT_BOUNDS[name]
         assert lo <= throw[name] <= hi
     # The smooth time inside integrates weights in [0, 1] over the flight, so it lies
     # in [0, t_land]; the exact time inside too.

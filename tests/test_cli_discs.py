@@ -11,18 +11,18 @@ from tests.helpers import THROW, THROW_ARG, ULTRASTAR, api_landing, run_json
 
 def test_discs_json_round_trip_through_disc_files(tmp_path, capsys):
     # `discs --json` writes every preset, linear and tabulated, as a disc file that
-    # `--disc PATH:NAME` (and fj.load_disc) reads back: the same disc flies the same.
+    # `--disc PATH:NAME` (and fj.discs.load_disc) reads back: the same disc flies the same.
     registry_file = tmp_path / "discs" / "registry.json"
     assert main(["discs", "--json", str(registry_file)]) == 0
     out = capsys.readouterr().out
-    for name in fj.DISC_PRESETS:
+    for name in fj.discs.DISC_PRESETS:
         assert re.search(rf"^{re.escape(name)}\b", out, re.M), name
     registry = json.loads(registry_file.read_text())
-    assert list(registry) == list(fj.DISC_PRESETS)
+    assert list(registry) == list(fj.discs.DISC_PRESETS)
     for name, entry in registry.items():
         preset = fj.disc_preset(name)
-        assert entry == fj.disc_to_json(preset)
-        back = fj.load_disc(registry_file, name)
+        assert entry == fj.discs.disc_to_json(preset)
+        back = fj.discs.load_disc(registry_file, name)
         assert (back.source, back.notes) == (preset.source, preset.notes)
         if "coefficients" in entry:  # json round-trips float64 exactly (repr)
             assert back.coefficients == preset.coefficients
@@ -47,7 +47,7 @@ def test_discs_json_round_trip_through_disc_files(tmp_path, capsys):
 
 def test_discs_plot_draws_any_disc(tmp_path, capsys):
     disc_file = tmp_path / "pc.json"
-    disc_file.write_text(json.dumps(fj.disc_to_json(fj.disc_preset("potts-crowther"))))
+    disc_file.write_text(json.dumps(fj.discs.disc_to_json(fj.disc_preset("potts-crowther"))))
     figure = tmp_path / "curves.png"
     assert (
         main(["discs", "--disc", "ultrastar", "--disc", str(disc_file), "--plot", str(figure)]) == 0
@@ -60,12 +60,12 @@ def test_discs_plot_draws_any_disc(tmp_path, capsys):
 def test_discs_help_documents_every_coefficient_and_the_file_format(capsys):
     assert main(["discs", "--help"]) == 0
     text = capsys.readouterr().out
-    for name in fj.ALL_COEFFICIENT_NAMES:
+    for name in fj.aerodynamics.ALL_COEFFICIENT_NAMES:
         assert re.search(rf"^  {name}\s+\S.*\[", text, re.M), name  # name, meaning, [unit]
-    for name, values in fj.OPTIONS.items():
+    for name, values in fj.aerodynamics.OPTIONS.items():
         assert re.search(rf"^  {name}\s+{re.escape(' | '.join(values))}", text, re.M), name
     flat = " ".join(text.split())
-    assert "exactly the paper's eight keys " + " ".join(fj.COEFFICIENT_NAMES) in flat
+    assert "exactly the paper's eight keys " + " ".join(fj.aerodynamics.COEFFICIENT_NAMES) in flat
     assert "the full general set" in flat
 
     assert main(["simulate", "--help"]) == 0

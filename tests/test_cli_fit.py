@@ -57,12 +57,14 @@ def round_trip(tmp_path_factory):
 def test_synth_writes_the_paper_flight(round_trip):
     truth, synth_rc, _, paths = round_trip
     assert synth_rc == 0
-    np.testing.assert_array_equal(fj.read_markers_json(paths["markers.json"]), fj.DEFAULT_MARKERS)
-    data = fj.read_flight_csv(paths["flight.csv"], 3)
+    np.testing.assert_array_equal(
+        fj.io.read_markers_json(paths["markers.json"]), fj.markers.DEFAULT_MARKERS
+    )
+    data = fj.io.read_flight_csv(paths["flight.csv"], 3)
     # 0.5 s at 120 Hz: times k/120, k = 0..60, three markers each, ground off.
     assert len(data) == 61 * 3
     np.testing.assert_array_equal(np.unique(data.times), np.arange(61) / 120)
-    direct = fj.synthesize(
+    direct = fj.markers.synthesize(
         fj.paper_flight("bffl8").state0, truth, duration=0.5, noise=0.0, ground=False
     )
     # The CSV's repr() round-trips float64 and the solve is the same: exact.
@@ -82,7 +84,7 @@ def test_fit_recovers_the_coefficients_and_writes_json(round_trip, capsys):
         # the truth up to the LM termination (1e-8 relative) and the solver error.
         assert result["coefficients"][name] == pytest.approx(float(getattr(truth, name)), rel=1e-6)
     assert len(result["initial_states"]) == 1
-    assert list(result["initial_states"][0]) == list(fj.STATE_NAMES)
+    assert list(result["initial_states"][0]) == list(fj.state.STATE_NAMES)
     y0 = np.asarray(fj.paper_flight("bffl8").state0.to_array())
     got = np.array(list(result["initial_states"][0].values()))
     # The spin angle gamma comes from the markers, so only modulo 2 pi.
@@ -121,7 +123,7 @@ def test_bad_free_name_is_one_line(tmp_path, capsys):
 def test_write_markers_only(tmp_path, capsys):
     path = tmp_path / "m.json"
     assert main(["synth", "--markers", "default", "--write-markers", str(path)]) == 0
-    np.testing.assert_array_equal(fj.read_markers_json(path), fj.default_markers())
+    np.testing.assert_array_equal(fj.io.read_markers_json(path), fj.markers.default_markers())
 
 
 ULTRASTAR_THROWS = (
@@ -293,9 +295,9 @@ def test_free_names_resolve_against_the_disc():
 
     linear = fj.disc_preset("ultrastar").coefficients
     table = fj.disc_preset("potts-crowther").coefficients
-    assert cli_fit._resolve_free("all", linear) == fj.ALL_COEFFICIENT_NAMES
-    assert cli_fit._resolve_free("paper", linear) == fj.COEFFICIENT_NAMES
-    assert cli_fit._resolve_free("all", table) == fj.TABLE_PARAMETER_NAMES
+    assert cli_fit._resolve_free("all", linear) == fj.aerodynamics.ALL_COEFFICIENT_NAMES
+    assert cli_fit._resolve_free("paper", linear) == fj.aerodynamics.COEFFICIENT_NAMES
+    assert cli_fit._resolve_free("all", table) == fj.tables.TABLE_PARAMETER_NAMES
     assert cli_fit._resolve_free(("C_L_scale", "C_Mq"), table) == ("C_L_scale", "C_Mq")
     assert cli_fit.free_names("C_L_scale,C_Mq") == ("C_L_scale", "C_Mq")
     with pytest.raises(CLIError, match="a table disc needs --free"):

@@ -18,6 +18,7 @@ import pytest
 import frisbee_jax as fj
 from frisbee_jax.cli import main
 from frisbee_jax.io import json_safe
+from frisbee_jax.sensitivity import OUTCOME_ALIASES
 from tests.helpers import BFFL8, BFFL8_STATE_ARG, BFFL8_Y0, assert_one_error_line
 
 BASE = ["sensitivity", "--flight", "bffl8", "--coefficients", "reconstructed"]
@@ -40,8 +41,8 @@ def test_json_layout_and_numbers_equal_the_api(tmp_path, capsys):
     assert err == ""
     assert list(result) == ["outcome", "value", "gradient", "status", "relative"]
     assert list(result["gradient"]) == ["state", "coefficients"]
-    assert list(result["gradient"]["state"]) == list(fj.STATE_NAMES)
-    assert list(result["gradient"]["coefficients"]) == list(fj.ALL_COEFFICIENT_NAMES)
+    assert list(result["gradient"]["state"]) == list(fj.state.STATE_NAMES)
+    assert list(result["gradient"]["coefficients"]) == list(fj.aerodynamics.ALL_COEFFICIENT_NAMES)
     assert result["outcome"] == "range" and result["status"] == "landed"
     assert result["relative"] is False
     # Exact: the same compiled gradient of the same inputs, and JSON round-trips floats.
@@ -53,13 +54,13 @@ def test_json_layout_and_numbers_equal_the_api(tmp_path, capsys):
     assert [result["gradient"]["state"][n] for n in ("x", "y", "gamma")] == [0.0, 0.0, 0.0]
 
     assert re.search(rf"^range\s+{result['value']:.6g} m$", out, re.M), out
-    for name in (*fj.STATE_NAMES, *fj.ALL_COEFFICIENT_NAMES):
-        group = result["gradient"]["state" if name in fj.STATE_NAMES else "coefficients"]
+    for name in (*fj.state.STATE_NAMES, *fj.aerodynamics.ALL_COEFFICIENT_NAMES):
+        group = result["gradient"]["state" if name in fj.state.STATE_NAMES else "coefficients"]
         assert re.search(rf"^  {name}\s+\S+ .*\s{group[name]:.6g}$", out, re.M), name
     assert "elasticity" not in out
 
     # The command-line aliases name the Outcomes fields (and reuse the compile).
-    for alias, field in fj.OUTCOME_ALIASES.items():
+    for alias, field in OUTCOME_ALIASES.items():
         result, _, _ = run(tmp_path, capsys, "--of", alias)
         assert result["outcome"] == field and result == api(field)
 
@@ -93,7 +94,7 @@ def test_the_result_is_a_module_of_arrays():
         assert isinstance(s, eqx.Module) and isinstance(s.state, fj.State)
         assert type(s.coefficients) is type(c) and s.coefficients.options() == c.options()
         leaves = jax.tree.leaves(s)
-        assert len(leaves) == 1 + 12 + len(fj.ALL_COEFFICIENT_NAMES)
+        assert len(leaves) == 1 + 12 + len(fj.aerodynamics.ALL_COEFFICIENT_NAMES)
         assert all(isinstance(x, jax.Array) and x.shape == () for x in leaves)
     assert plain.undefined == () and not plain.relative
     assert float(plain.coefficients.C_lo) == plain.coefficients_dict()["C_lo"]

@@ -51,7 +51,7 @@ def test_simulate_paper_flight_csv_json_and_summary(tmp_path, capsys):
     assert list(summary) == ["landed", "landing", "final_state", "status"]
     assert summary["landed"] is False and summary["landing"] is None
     assert summary["status"] == "reached_t_end"
-    assert list(summary["final_state"]) == list(fj.STATE_NAMES)
+    assert list(summary["final_state"]) == list(fj.state.STATE_NAMES)
     np.testing.assert_array_equal(list(summary["final_state"].values()), direct.y_final)
 
     # The printed summary (4 decimals) shows the section-4 quantities of this run.
@@ -104,7 +104,7 @@ def test_flight_defaults_and_coefficient_files(tmp_path, capsys):
     assert run("--coefficients", "reconstructed") == preset
 
     c = BFFL8.reconstructed
-    values = {name: float(getattr(c, name)) for name in fj.COEFFICIENT_NAMES}
+    values = {name: float(getattr(c, name)) for name in fj.aerodynamics.COEFFICIENT_NAMES}
     file = tmp_path / "coefficients.json"
     file.write_text(json.dumps({**values, "spin_scale": "sqrt(d/g)"}))
     assert_tree_allclose(load_coefficients(file), c, rtol=0, atol=0)
@@ -112,14 +112,16 @@ def test_flight_defaults_and_coefficient_files(tmp_path, capsys):
 
     # Without "spin_scale" the file means σ = 1: Table 1's bffl8 row is then table1.
     t1 = BFFL8.table1
-    file.write_text(json.dumps({n: float(getattr(t1, n)) for n in fj.COEFFICIENT_NAMES}))
+    file.write_text(
+        json.dumps({n: float(getattr(t1, n)) for n in fj.aerodynamics.COEFFICIENT_NAMES})
+    )
     table1 = run("--coefficients", str(file))
     assert table1 == run("--coefficients", "table1")
     assert table1 != preset
     capsys.readouterr()
 
 
-_GOOD = {n: 0.1 for n in fj.COEFFICIENT_NAMES}
+_GOOD = {n: 0.1 for n in fj.aerodynamics.COEFFICIENT_NAMES}
 
 
 @pytest.mark.parametrize(
@@ -247,7 +249,9 @@ def test_disc_file_equals_coefficients_file(tmp_path, capsys):
     # The 8-key form; --flight bffl8 (1 s, no ground) reuses the paper tests' compile.
     t1 = BFFL8.table1
     file = tmp_path / "bffl8.json"
-    file.write_text(json.dumps({n: float(getattr(t1, n)) for n in fj.COEFFICIENT_NAMES}))
+    file.write_text(
+        json.dumps({n: float(getattr(t1, n)) for n in fj.aerodynamics.COEFFICIENT_NAMES})
+    )
     by_disc, out = run_json(tmp_path, capsys, "--flight", "bffl8", "--disc", str(file))
     assert f"disc from {file}" in out
     by_coefficients, _ = run_json(
@@ -297,7 +301,7 @@ def test_wind_and_air_options_equal_the_api(tmp_path, capsys):
         (
             ["--disc", "frisbee9"],
             "argument --disc: unknown disc 'frisbee9'; expected one of "
-            + ", ".join(fj.DISC_PRESETS),
+            + ", ".join(fj.discs.DISC_PRESETS),
         ),
         (["--disc", "missing.json"], "cannot read disc file 'missing.json'"),
         (

@@ -8,6 +8,7 @@ Cheap by design: one subprocess for all the jax-free ``--help`` runs, and three
 """
 
 import dataclasses
+import importlib
 import json
 import os
 import subprocess
@@ -22,6 +23,7 @@ import pytest
 import frisbee_jax as fj
 import frisbee_jax.cli as cli
 from frisbee_jax.cli import _cache, _names
+from frisbee_jax.sensitivity import OUTCOME_ALIASES
 
 ROOT = Path(__file__).resolve().parent.parent
 HEAVY = ("jax", "equinox", "matplotlib")
@@ -105,23 +107,23 @@ def test_parser_names_are_the_librarys():
     environment = {f.name: f.default for f in dataclasses.fields(fj.Environment)}
     bffl8 = fj.paper_flight("bffl8").table1
     library = {
-        "ALL_COEFFICIENT_NAMES": fj.ALL_COEFFICIENT_NAMES,
-        "COEFFICIENT_NAMES": fj.COEFFICIENT_NAMES,
-        "GENERAL_COEFFICIENT_NAMES": fj.GENERAL_COEFFICIENT_NAMES,
-        "TABLE_PARAMETER_NAMES": fj.TABLE_PARAMETER_NAMES,
-        "OPTIONS": fj.OPTIONS,
-        "DEFAULT_DISC": fj.DEFAULT_DISC,
-        "DISC_PRESET_NAMES": tuple(fj.DISC_PRESETS),
-        "FLIGHTS": fj.FLIGHTS,
-        "BFFL8_TABLE1": {n: float(getattr(bffl8, n)) for n in fj.COEFFICIENT_NAMES},
-        "STATE_NAMES": fj.STATE_NAMES,
-        "FLIGHT_COLUMNS": fj.FLIGHT_COLUMNS,
-        "OUTCOME_ALIASES": fj.OUTCOME_ALIASES,
-        "THROW_FIELDS": fj.THROW_FIELDS,
-        "THROW_DEFAULTS": {name: throw[name] for name in fj.THROW_FIELDS},
+        "ALL_COEFFICIENT_NAMES": fj.aerodynamics.ALL_COEFFICIENT_NAMES,
+        "COEFFICIENT_NAMES": fj.aerodynamics.COEFFICIENT_NAMES,
+        "GENERAL_COEFFICIENT_NAMES": fj.aerodynamics.GENERAL_COEFFICIENT_NAMES,
+        "TABLE_PARAMETER_NAMES": fj.tables.TABLE_PARAMETER_NAMES,
+        "OPTIONS": fj.aerodynamics.OPTIONS,
+        "DEFAULT_DISC": fj.discs.DEFAULT_DISC,
+        "DISC_PRESET_NAMES": tuple(fj.discs.DISC_PRESETS),
+        "FLIGHTS": fj.presets.FLIGHTS,
+        "BFFL8_TABLE1": {n: float(getattr(bffl8, n)) for n in fj.aerodynamics.COEFFICIENT_NAMES},
+        "STATE_NAMES": fj.state.STATE_NAMES,
+        "FLIGHT_COLUMNS": fj.io.FLIGHT_COLUMNS,
+        "OUTCOME_ALIASES": OUTCOME_ALIASES,
+        "THROW_FIELDS": fj.throw.THROW_FIELDS,
+        "THROW_DEFAULTS": {name: throw[name] for name in fj.throw.THROW_FIELDS},
         "ENVIRONMENT_DEFAULTS": {k: environment[k] for k in ("air_density", "gravity")},
-        "DESIGN_FIELDS": fj.DESIGN_FIELDS,
-        "DEFAULT_BOUNDS": fj.DEFAULT_BOUNDS,
+        "DESIGN_FIELDS": fj.design.DESIGN_FIELDS,
+        "DEFAULT_BOUNDS": fj.design.DEFAULT_BOUNDS,
     }
     copies = {k: v for k, v in vars(_names).items() if k.isupper()}
     assert set(copies) == set(library)
@@ -132,9 +134,21 @@ def test_parser_names_are_the_librarys():
         )
 
 
-def test_lazy_package_keeps_its_public_names():
+# The public API (issue 14, item 6): the names a user types every day.  Adding or
+# removing one is a change of the API: change it here and in design/architecture.md.
+PUBLIC = (
+    "Throw", "State", "Disc", "Environment", "air_density", "ConstantWind", "LogWind",
+    "Coefficients", "TableCoefficients", "SolveSettings", "disc_preset", "paper_flight",
+    "simulate", "Trajectory", "Status", "outcomes", "Outcomes", "sweep", "SweepResult",
+    "design_throw", "DesignResult", "Range", "Target", "Hover", "Curve", "Constraint",
+    "sensitivity", "Sensitivity", "fit", "FitResult", "plot_flight",
+)  # fmt: skip
+
+
+def test_the_public_names():
+    assert fj.__all__ == sorted(PUBLIC, key=lambda n: (n.lower(), n))
     assert fj.__all__ == sorted(fj._EXPORTS, key=lambda n: (n.lower(), n))
-    assert set(fj.__all__) <= set(dir(fj))
+    assert set(fj.__all__) | fj._SUBMODULES <= set(dir(fj))
     for name in fj.__all__:
         assert getattr(fj, name) is getattr(sys.modules[f"frisbee_jax.{fj._EXPORTS[name]}"], name)
     # A public name that is also its submodule's name is the function, although
@@ -143,6 +157,28 @@ def test_lazy_package_keeps_its_public_names():
         assert callable(fj.__dict__[name]) and not isinstance(fj.__dict__[name], types.ModuleType)
     with pytest.raises(AttributeError, match="no attribute 'nonexistent'"):
         fj.nonexistent  # noqa: B018
+
+
+def test_the_other_modules_are_attributes_of_the_package():
+    for name in fj._SUBMODULES - {"fit", "outcomes", "sensitivity", "sweep"}:
+        module = getattr(fj, name)
+        assert module is sys.modules[f"frisbee_jax.{name}"], name
+    assert fj.markers.default_markers is sys.modules["frisbee_jax.markers"].default_markers
+    assert fj.aerodynamics.COEFFICIENT_NAMES[0] == "C_lo"
+
+
+def test_a_name_that_moved_says_where_it_is():
+    assert not set(fj._MOVED) & set(fj._EXPORTS)
+    for name, module in fj._MOVED.items():
+        home = f"frisbee_jax.{module}"
+        assert hasattr(sys.modules.get(home) or importlib.import_module(home), name), name
+        with pytest.raises(AttributeError) as info:
+            getattr(fj, name)
+        assert str(info.value) == (
+            f"{name!r} is no longer a name of 'frisbee_jax': it is in {home!r} "
+            f"(from {home} import {name})"
+        )
+    assert not hasattr(fj, "STATE_NAMES") and fj.state.STATE_NAMES[0] == "x"
 
 
 # ---------------------------------------------------------------------------

@@ -18,11 +18,12 @@ from matplotlib.collections import QuadMesh
 
 import frisbee_jax as fj
 from frisbee_jax.cli import main
+from frisbee_jax.outcomes import OUTCOME_NAMES
 from frisbee_jax.plot import plot_sweep
 from tests.helpers import PNG_SIGNATURE, THROW_ARG, ULTRASTAR, assert_one_error_line, read_csv
 
 SETTINGS = dict(dt=0.02, t_end=1.0, rtol=1e-6, atol=1e-6, max_steps=10_000)
-OUTCOME_COLUMNS = list(fj.OUTCOME_NAMES)  # every outcome, in the library's order
+OUTCOME_COLUMNS = list(OUTCOME_NAMES)  # every outcome, in the library's order
 ANGLES, HEIGHTS = np.linspace(-0.3, 0.1, 3), np.linspace(0.5, 1.5, 3)
 GRID = ["sweep", "--vary", "launch_angle=-0.3:0.1:3", "--vary", "height=0.5:1.5:3"]
 GRID += ["--t-end", "1"]
@@ -156,9 +157,9 @@ def test_states_round_trip_from_a_simulate_csv(tmp_path, capsys):
     assert main([*args, "--plot", str(plot)]) == 0
     out, err = capsys.readouterr()
     header, values, labels = read_table(out_csv)
-    assert header == [*fj.STATE_NAMES, *OUTCOME_COLUMNS, "status"]
+    assert header == [*fj.state.STATE_NAMES, *OUTCOME_COLUMNS, "status"]
     # The input states, in the canonical column order, exactly (NaN included).
-    order = [cells[0].index(n) for n in fj.STATE_NAMES]
+    order = [cells[0].index(n) for n in fj.state.STATE_NAMES]
     states = np.array([[float(r[j]) for j in order] for r in body])
     np.testing.assert_array_equal(values[:, :12], states)
     expected = ["landed"] * 7
@@ -183,7 +184,7 @@ def test_states_round_trip_from_a_simulate_csv(tmp_path, capsys):
     assert plot.read_bytes()[:8] == PNG_SIGNATURE
 
 
-GOOD_HEADER = ",".join(fj.STATE_NAMES)
+GOOD_HEADER = ",".join(fj.state.STATE_NAMES)
 GOOD_ROW = ",".join(["1.0"] * 12)
 
 

@@ -11,6 +11,7 @@ import pytest
 import frisbee_jax as fj
 from frisbee_jax.design import RandomSearchBest
 from frisbee_jax.io import json_safe
+from frisbee_jax.outcomes import OUTCOME_NAMES, flight_outcomes
 
 G = 9.7935
 # Drag-free: the disc is a projectile, so the range-optimal launch angle from a
@@ -44,7 +45,7 @@ def test_finds_the_drag_free_optimum_and_respects_the_setup():
     # Fixed fields are exactly the given values; the free one is inside its bounds.
     for name, value in {"speed": 10.0, "height": 1.0, "nose": 0.0, "spin": -60.0}.items():
         assert float(getattr(result.throw, name)) == value
-    lo, hi = fj.DEFAULT_BOUNDS["launch_angle"]
+    lo, hi = fj.design.DEFAULT_BOUNDS["launch_angle"]
     assert lo < float(result.throw.launch_angle) < hi
     # Multi-start: the reported optimum is the best start.
     assert result.loss == pytest.approx(min(result.start_losses), rel=1e-12)
@@ -56,8 +57,8 @@ def test_finds_the_drag_free_optimum_and_respects_the_setup():
     throw = result.throw
     traj = fj.simulate(throw.to_state(), fj.Coefficients.zero(), t_end=2.0, dt=0.05,
                        rtol=1e-10, atol=1e-10)  # fmt: skip
-    o = fj.flight_outcomes(traj, throw.to_state())
-    for name in fj.OUTCOME_NAMES:
+    o = flight_outcomes(traj, throw.to_state())
+    for name in OUTCOME_NAMES:
         assert float(getattr(o, name)) == pytest.approx(
             float(getattr(result.outcome, name)), abs=1e-9
         )
@@ -144,7 +145,7 @@ def test_new_values_reuse_the_compiled_step(caplog):
     assert second.random_search_best.n == 4 * 3
     # The random search reports a whole release, fixed fields included.
     assert float(second.random_search_best.throw.spin) == -40.0
-    assert set(second.random_search_best.as_json()["throw"]) == set(fj.THROW_FIELDS)
+    assert set(second.random_search_best.as_json()["throw"]) == set(fj.throw.THROW_FIELDS)
 
 
 def test_the_result_is_a_module_of_arrays():

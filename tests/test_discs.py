@@ -13,18 +13,18 @@ PAPER8 = {"C_lo": 0.28, "C_la": 1.17, "C_do": 0.077, "C_da": 5.07, "C_Ma": 0.22,
 
 
 def test_registry():
-    assert set(fj.DISC_PRESETS) == {
+    assert set(fj.discs.DISC_PRESETS) == {
         "ultrastar", "ultrastar-f2302", "potts-crowther", "paper-fssh3", "paper-bffl8",
         "paper-fssh3-reconstructed", "paper-bffl8-reconstructed",
     }  # fmt: skip
-    for name in fj.DISC_PRESETS:
+    for name in fj.discs.DISC_PRESETS:
         p = fj.disc_preset(name)
         assert p.name == name and p.source
     assert "HYPOTHESIS" in fj.disc_preset("paper-bffl8-reconstructed").notes
     assert fj.disc_preset("paper-bffl8").coefficients.as_dict() == (
         fj.paper_flight("bffl8").table1.as_dict()
     )
-    assert fj.DEFAULT_DISC == "ultrastar"
+    assert fj.discs.DEFAULT_DISC == "ultrastar"
     with pytest.raises(ValueError, match="unknown disc 'frisbee'; expected one of ultrastar"):
         fj.disc_preset("frisbee")
 
@@ -54,7 +54,7 @@ def test_ultrastar_mapping():
 def test_paper_file_has_zero_extra_terms(tmp_path):
     path = tmp_path / "c.json"
     path.write_text(json.dumps({**PAPER8, "spin_scale": "sqrt(d/g)"}))
-    c = fj.load_coefficients(path)
+    c = fj.discs.load_coefficients(path)
     assert c.is_paper_model and c.spin_scale == "sqrt(d/g)"
     assert c.as_dict() == {**PAPER8, "C_M0": 0.0, "C_Rp": 0.0, "C_Mq": 0.0}
 
@@ -62,8 +62,8 @@ def test_paper_file_has_zero_extra_terms(tmp_path):
 def test_general_file_round_trip(tmp_path):
     c = fj.disc_preset("ultrastar").coefficients
     path = tmp_path / "u.json"
-    path.write_text(json.dumps(fj.coefficients_to_json(c)))
-    back = fj.load_coefficients(path)
+    path.write_text(json.dumps(fj.discs.coefficients_to_json(c)))
+    back = fj.discs.load_coefficients(path)
     assert back.as_dict() == c.as_dict() and back.options() == c.options()
 
 
@@ -84,15 +84,15 @@ def test_bad_files(tmp_path, data, message):
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(data))
     with pytest.raises(ValueError, match=message):
-        fj.load_coefficients(path)
+        fj.discs.load_coefficients(path)
 
 
 def test_unreadable_and_malformed(tmp_path):
     with pytest.raises(ValueError, match="cannot read coefficients file"):
-        fj.load_coefficients(tmp_path / "missing.json")
+        fj.discs.load_coefficients(tmp_path / "missing.json")
     (tmp_path / "m.json").write_text('{"C_lo": ')
     with pytest.raises(ValueError, match="is not valid JSON"):
-        fj.load_coefficients(tmp_path / "m.json")
+        fj.discs.load_coefficients(tmp_path / "m.json")
 
 
 def _ultrastar_flight(throw):

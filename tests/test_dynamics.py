@@ -32,7 +32,7 @@ C_NR_SPIN_DOWN = 1e-3  # [N m s]: e-folding time I_a / C_Nr ≈ 2 s
 
 def _coefficients(**values):
     """The paper-model Coefficients with the given values, every other one zero."""
-    return fj.Coefficients(*(float(values.get(n, 0.0)) for n in fj.COEFFICIENT_NAMES))
+    return fj.Coefficients(*(float(values.get(n, 0.0)) for n in fj.aerodynamics.COEFFICIENT_NAMES))
 
 
 # A tumbling release: φ', θ' comparable with γ', nutation of about 0.5 rad.
@@ -79,7 +79,7 @@ def flights():
         )
 
     trajectories = jax.vmap(one)(y0, coefficients)
-    statuses = [fj.status_name(s) for s in trajectories.status]
+    statuses = [fj.simulation.status_name(s) for s in trajectories.status]
     assert statuses == ["reached_t_end"] * len(names), dict(zip(names, statuses, strict=True))
     return {
         n: (np.asarray(trajectories.ts[k]), np.asarray(trajectories.ys[k]))
@@ -138,7 +138,7 @@ def test_zero_aero_conserves_energy_and_angular_momentum(flights, case):
     omega = _omega_B(ys)
     # The motion really tumbles and wobbles: all three Euler rates vary.
     for j in (9, 10, 11):
-        assert np.ptp(ys[:, j]) > 0.5, f"{fj.STATE_NAMES[j]} barely varies"
+        assert np.ptp(ys[:, j]) > 0.5, f"{fj.state.STATE_NAMES[j]} barely varies"
     assert np.max(np.abs(ys[:, 7])) < 1.2  # well inside the 1-2-3 set's range
     inertia = np.array([I_D, I_D, I_A])
     energy = 0.5 * np.sum(inertia * omega**2, axis=-1)
@@ -225,7 +225,7 @@ def test_negative_theta_tilts_the_leading_edge_up():
     v_B = _T(0.0, theta).T @ np.array([u, 0.0, 0.0])
     assert v_B[2] < 0
     lift_only = _coefficients(C_lo=0.3)
-    F_B, _ = fj.aero_forces_moments(
+    F_B, _ = fj.aerodynamics.aero_forces_moments(
         jnp.asarray([0, 0, 1, *v_B, 0, theta, 0, 0, 0, 0], dtype=float), lift_only, DISC, ENV
     )
     F_N = _T(0.0, theta) @ np.asarray(F_B)
@@ -241,7 +241,7 @@ def test_bffl8_backhand_spins_clockwise_seen_from_above():
     omega_N = _T(float(s.phi), float(s.theta)) @ _omega_B(np.asarray(s.to_array())[None])[0]
     assert omega3 < 0 and b3_N[2] > 0.9 and omega_N[2] < 0
     # A positive C_Nr slows this spin: the axial moment opposes ω3.
-    _, M_B = fj.aero_forces_moments(s.to_array(), _coefficients(C_Nr=1e-4), DISC, ENV)
+    _, M_B = fj.aerodynamics.aero_forces_moments(s.to_array(), _coefficients(C_Nr=1e-4), DISC, ENV)
     np.testing.assert_allclose(M_B[2], -1e-4 * omega3, rtol=1e-14)
 
 
@@ -254,13 +254,13 @@ def test_lift_is_upward_at_positive_alpha(alpha):
     y = jnp.asarray([0, 0, 1, u, 0, w, 0, 0, 0.7, 0, 0, -20], dtype=float)
     q_A = 0.5 * float(ENV.air_density) * V**2 * float(DISC.area)
     lift = _coefficients(C_la=1.5)
-    F, _ = fj.aero_forces_moments(y, lift, DISC, ENV)
+    F, _ = fj.aerodynamics.aero_forces_moments(y, lift, DISC, ENV)
     # Lift is perpendicular to v in the d1–b3 plane: q A C_l (sinα, 0, cosα).
     expected = q_A * 1.5 * alpha * np.array([np.sin(alpha), 0.0, np.cos(alpha)])
     np.testing.assert_allclose(F, expected, rtol=1e-12)
     assert F[2] > 0
     drag = _coefficients(C_do=0.1)
-    F, _ = fj.aero_forces_moments(y, drag, DISC, ENV)
+    F, _ = fj.aerodynamics.aero_forces_moments(y, drag, DISC, ENV)
     np.testing.assert_allclose(F, -q_A * 0.1 * np.array([u, 0, w]) / V, rtol=1e-12)
     # Through the equations of motion: w' exceeds the gravity-only −g.
     dy = euler_field(0.0, y, (lift, DISC, ENV))
@@ -313,7 +313,7 @@ def test_axial_flow_gives_pure_drag(w):
     the disc's axial symmetry."""
     c = BFFL8.reconstructed
     y = jnp.asarray([0, 0, 1, 0, 0, w, 0.1, -0.2, 0.5, 2.0, -1.0, -30.0])
-    F, _ = fj.aero_forces_moments(y, c, DISC, ENV)
+    F, _ = fj.aerodynamics.aero_forces_moments(y, c, DISC, ENV)
     C_d = float(c.C_do) + float(c.C_da) * (np.pi / 2) ** 2
     q_A = 0.5 * float(ENV.air_density) * w**2 * float(DISC.area)
     np.testing.assert_allclose(F, [0.0, 0.0, -np.sign(w) * q_A * C_d], rtol=1e-14, atol=1e-14)
@@ -322,8 +322,8 @@ def test_axial_flow_gives_pure_drag(w):
 def _euler_equations(y, coefficients, disc, env, t):
     """The paper's 12-state equations of motion (design/equations.md §4), written out
     in NumPy from the aerodynamic force and moment in B."""
-    F_aero, M = (np.asarray(a) for a in fj.aero_forces_moments(jnp.asarray(y), coefficients,
-                                                               disc, env, t))  # fmt: skip
+    F_aero, M = (np.asarray(a) for a in fj.aerodynamics.aero_forces_moments(
+        jnp.asarray(y), coefficients, disc, env, t))  # fmt: skip
     _, _, _, u, v, w, phi, theta, _, phi_dot, theta_dot, gamma_dot = y
     m, I_a, I_d = float(disc.mass), float(disc.I_axial), float(disc.I_diametral)
     g = float(env.gravity)

@@ -75,7 +75,7 @@ def test_noise_free_recovery():
     y[8] = (y[8] - a[8] + math.pi) % (2 * math.pi) + a[8] - math.pi  # γ modulo 2π
     np.testing.assert_allclose(y, a, rtol=0, atol=1e-8)
     # Fixed coefficients stay exactly as given.
-    for name in fj.ALL_COEFFICIENT_NAMES:
+    for name in fj.aerodynamics.ALL_COEFFICIENT_NAMES:
         if name not in FREE:
             assert float(getattr(res.coefficients, name)) == float(getattr(START, name))
     assert res.simulation_ok.tolist() == [True] and res.non_identifiable == []
@@ -115,7 +115,7 @@ def test_progress_and_json(single):
     for key in ("coefficients", "std_errors", "initial_states", "rms_m", "rms_per_flight_m"):
         assert key in out
     assert set(out["coefficients"]) == set(FREE) == set(out["std_errors"])
-    assert set(out["initial_states"][0]) == set(fj.STATE_NAMES)
+    assert set(out["initial_states"][0]) == set(fj.state.STATE_NAMES)
     assert out["status"] == "successful"
     assert set(out["correlation"]) == set(FREE)
 

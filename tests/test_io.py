@@ -32,11 +32,8 @@ def _write(tmp_path, text, name="f.csv"):
     return path
 
 
-def test_the_package_names_are_this_modules():
-    for name in ("FLIGHT_COLUMNS", "read_flight_csv", "write_flight_csv", "read_markers_json",
-                 "write_markers_json"):  # fmt: skip
-        assert getattr(fj, name) is globals()[name]
-    assert CSV_HEADER == ("t", *fj.STATE_NAMES)
+def test_the_csv_header_is_t_and_the_states():
+    assert CSV_HEADER == ("t", *fj.state.STATE_NAMES)
 
 
 # ------------------------------------------------------------------ atomic writes
@@ -91,7 +88,7 @@ def test_trajectory_csv_is_a_states_csv_without_t(tmp_path):
         write_csv(path, rows[:, 1:])
 
 
-HEADER = ",".join(fj.STATE_NAMES)
+HEADER = ",".join(fj.state.STATE_NAMES)
 ROW = ",".join(["1"] * 12)
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import frisbee_jax as fj
+from frisbee_jax.outcomes import flight_outcomes
 from tests.helpers import OBJECTIVES
 
 ULTRASTAR = fj.disc_preset("ultrastar")
@@ -27,7 +28,7 @@ def _values_and_losses(p):
     traj, y0 = _flight(p)
     values = {name: obj.value(traj, y0) for name, obj in OBJECTIVES.items()}
     losses = {name: obj.loss(traj, y0) for name, obj in OBJECTIVES.items()}
-    return fj.flight_outcomes(traj, y0), values, losses
+    return flight_outcomes(traj, y0), values, losses
 
 
 def test_formulas_from_the_outcomes():
@@ -134,9 +135,9 @@ def test_objectives_carry_label_unit_and_sense():
 
 def test_objective_is_abstract():
     with pytest.raises(TypeError, match="abstract"):
-        fj.Objective()
+        fj.objectives.Objective()
 
-    class NoUnit(fj.Objective):
+    class NoUnit(fj.objectives.Objective):
         label = "something"
         sense = "max"
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import frisbee_jax as fj
+from frisbee_jax.outcomes import OUTCOME_NAMES, flight_outcomes
 from tests.helpers import OBJECTIVES
 
 ULTRASTAR = fj.disc_preset("ultrastar")
@@ -52,21 +53,23 @@ def test_heading_change_counts_full_turns():
         y_final=jnp.asarray(ys[-1]), landed=jnp.asarray(True), status=jnp.asarray(1),
         n_steps=jnp.asarray(1),
     )  # fmt: skip
-    o = fj.flight_outcomes(traj, jnp.asarray(ys[0]))
+    o = flight_outcomes(traj, jnp.asarray(ys[0]))
     assert float(o.heading_change) == pytest.approx(3 * np.pi, rel=1e-12)
 
 
 def _parameters():
     """The flat parameter vector: 12 initial states, 11 coefficients, 2 wind values."""
     s = THROW.to_state().to_array()
-    c = jnp.stack([getattr(ULTRASTAR.coefficients, n) for n in fj.ALL_COEFFICIENT_NAMES])
+    c = jnp.stack(
+        [getattr(ULTRASTAR.coefficients, n) for n in fj.aerodynamics.ALL_COEFFICIENT_NAMES]
+    )
     return jnp.concatenate([s, c, jnp.array([2.0, 2.5])])  # wind speed [m/s], direction [rad]
 
 
 # The objectives of throw design are checked here too, on the same solve: one
 # forward-mode trace for both (design and sensitivity differentiate in forward mode;
 # the reverse mode is checked against it in test_reverse_mode_equals_forward_mode).
-OUTPUTS = list(fj.OUTCOME_NAMES) + [f"objective {name}" for name in OBJECTIVES]
+OUTPUTS = list(OUTCOME_NAMES) + [f"objective {name}" for name in OBJECTIVES]
 
 
 def _all_outcomes(p):
@@ -75,8 +78,8 @@ def _all_outcomes(p):
     c = fj.Coefficients(*p[12:23], **ULTRASTAR.coefficients.options())
     env = fj.Environment(wind=fj.LogWind(ref_speed=p[23], direction=p[24]))
     traj = fj.simulate(p[:12], c, ULTRASTAR.disc, env, ground=True, adjoint="forward", **TIGHT)
-    o = fj.flight_outcomes(traj, p[:12])
-    values = [getattr(o, n) for n in fj.OUTCOME_NAMES]
+    o = flight_outcomes(traj, p[:12])
+    values = [getattr(o, n) for n in OUTCOME_NAMES]
     values += [objective.loss(traj, p[:12]) for objective in OBJECTIVES.values()]
     return jnp.stack(values)
 
@@ -89,8 +92,12 @@ def test_every_outcome_and_objective_gradient_matches_finite_differences():
     assert np.all(np.isfinite(J))
     # The objectives' penalties and region are active here (nonzero derivatives).
     values = np.asarray(f(p))
-    assert np.all(np.abs(values[len(fj.OUTCOME_NAMES) :]) > 1e-3), values
-    names = list(fj.STATE_NAMES) + list(fj.ALL_COEFFICIENT_NAMES) + ["wind_speed", "wind_dir"]
+    assert np.all(np.abs(values[len(OUTCOME_NAMES) :]) > 1e-3), values
+    names = (
+        list(fj.state.STATE_NAMES)
+        + list(fj.aerodynamics.ALL_COEFFICIENT_NAMES)
+        + ["wind_speed", "wind_dir"]
+    )
     for k, name in enumerate(names):
         # Step: relative 1e-5 (absolute for parameters near zero, scaled to their
         # effect); with 1e-12 solves, the truncation error ~h^2 and the noise
@@ -138,4 +145,4 @@ def test_reverse_mode_equals_forward_mode_and_no_nan_gradients_at_edges():
 def test_outcomes_need_an_output_grid():
     traj = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, dt=None, t_end=0.1, ground=False)
     with pytest.raises(ValueError, match="needs a trajectory with an output grid"):
-        fj.flight_outcomes(traj, THROW.to_state())
+        flight_outcomes(traj, THROW.to_state())

@@ -29,7 +29,7 @@ from frisbee_jax.plot import (
 )
 
 # Columns of Trajectory.rows(): 0 is t, then STATE_NAMES.
-COL = {name: 1 + i for i, name in enumerate(fj.STATE_NAMES)}
+COL = {name: 1 + i for i, name in enumerate(fj.state.STATE_NAMES)}
 # (title start, y label, quantities) of the six state panels, in order.
 STATE_PANELS = (
     ("a) position", "[m]", ("x", "y", "z")),

@@ -103,19 +103,19 @@ def _cases(spin_scale, rng):
     """The paper's two flights with the preset of this spin scale, then random releases."""
     which = "table1" if spin_scale == "none" else "reconstructed"
     cases = []
-    for name in fj.FLIGHTS:
+    for name in fj.presets.FLIGHTS:
         flight = fj.paper_flight(name)
         coefficients = flight.coefficients(which)
         assert coefficients.spin_scale == spin_scale
         values = coefficients.as_dict()
         # The reference covers the paper's eight coefficients: any other term
         # of the package must be off in these presets.
-        assert all(values[n] == 0.0 for n in values if n not in fj.COEFFICIENT_NAMES)
+        assert all(values[n] == 0.0 for n in values if n not in fj.aerodynamics.COEFFICIENT_NAMES)
         cases.append(
             (
                 f"{name}-{which}",
                 np.asarray(flight.state0.to_array()),
-                {n: values[n] for n in fj.COEFFICIENT_NAMES},
+                {n: values[n] for n in fj.aerodynamics.COEFFICIENT_NAMES},
                 _disc_dict(fj.Disc()),
                 _env_dict(fj.Environment()),
             )
@@ -145,18 +145,18 @@ def _simulate_batch(cases, spin_scale):
     return jax.vmap(one)(y0, coefficients, disc, env)
 
 
-@pytest.fixture(scope="module", params=fj.SPIN_SCALES)
+@pytest.fixture(scope="module", params=fj.aerodynamics.SPIN_SCALES)
 def group(request):
     """Package and reference solutions of one spin-scale group of cases."""
     spin_scale = request.param
-    rng = np.random.default_rng(20240611 + fj.SPIN_SCALES.index(spin_scale))
+    rng = np.random.default_rng(20240611 + fj.aerodynamics.SPIN_SCALES.index(spin_scale))
     cases = _cases(spin_scale, rng)
     trajectories = _simulate_batch(cases, spin_scale)
     # The reference's own grid (the package's rows after a failed solve are inf).
     ts = np.linspace(0.0, T_END, round(T_END / DT) + 1)
     results = []
     for k, (label, y0, coefficients, disc, env) in enumerate(cases):
-        status = fj.status_name(trajectories.status[k])
+        status = fj.simulation.status_name(trajectories.status[k])
         assert status == "reached_t_end", f"{label}: the package's solve ended with {status}"
         np.testing.assert_allclose(trajectories.ts[k], ts, rtol=0, atol=1e-15)
         ys = np.asarray(trajectories.ys[k])
@@ -167,7 +167,8 @@ def group(request):
 
 def test_cases_are_valid_flights(group):
     for label, status, ys, *_ in group:
-        assert fj.status_name(status) == "reached_t_end", label  # also checked in the fixture
+        # also checked in the fixture
+        assert fj.simulation.status_name(status) == "reached_t_end", label
         assert ys.shape == (round(T_END / DT) + 1, 12), label
         # Well away from the Euler singularity (|θ| = π/2 ≈ 1.57), so that the
         # package's 1-2-3 equations are well conditioned over the whole flight.
@@ -191,7 +192,7 @@ def test_cases_are_not_trivial(group):
         ballistic = ref.solve(
             ys[0],
             np.linspace(0.0, T_END, ys.shape[0]),
-            dict.fromkeys(fj.COEFFICIENT_NAMES, 0.0),
+            dict.fromkeys(fj.aerodynamics.COEFFICIENT_NAMES, 0.0),
             disc,
             env,
             "none",
@@ -287,7 +288,7 @@ def test_euler_kinematics_detects_a_wrong_formula():
 # rate) is itself undefined where cos θ = 0, in the reference as in the package.
 _ATTITUDE_COEFFICIENTS = {
     **{n: v for n, v in fj.paper_flight("bffl8").reconstructed.as_dict().items()
-       if n in fj.COEFFICIENT_NAMES},
+       if n in fj.aerodynamics.COEFFICIENT_NAMES},
     "C_Rg": 0.0,
 }  # fmt: skip
 _BFFL8_STATE = np.asarray(fj.paper_flight("bffl8").state0.to_array())
@@ -310,7 +311,7 @@ def attitude_group():
     ts = np.linspace(0.0, T_END, round(T_END / DT) + 1)
     out = []
     for k, (label, y0, coefficients, disc, env) in enumerate(cases):
-        assert fj.status_name(trajectories.status[k]) == "reached_t_end", label
+        assert fj.simulation.status_name(trajectories.status[k]) == "reached_t_end", label
         reference = ref.solve(y0, ts, coefficients, disc, env, "none", rtol=TOL, atol=TOL)
         out.append((label, np.asarray(trajectories.ys[k]), reference))
     return out

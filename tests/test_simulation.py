@@ -133,7 +133,7 @@ def test_batched_failure_is_reported_per_throw():
     # separate call (max_steps is static); under vmap the bad input is a status.
     batch = batch.at[1, 2].set(-0.5)
     trajs = jax.vmap(lambda y: fj.simulate(y, BFFL8.reconstructed, dt=None))(batch)
-    names = [fj.status_name(s) for s in trajs.status]
+    names = [fj.simulation.status_name(s) for s in trajs.status]
     assert names == ["landed", "invalid_input", "landed"]
     assert list(np.asarray(trajs.succeeded)) == [True, False, True]
     short = fj.simulate(batch[0], BFFL8.reconstructed, dt=None, max_steps=3)

@@ -16,6 +16,7 @@ import pytest
 
 import frisbee_jax as fj
 from frisbee_jax.io import json_safe
+from frisbee_jax.outcomes import OUTCOME_NAMES
 
 # The module, not the function of the same name that the package exports.
 sweep_mod = importlib.import_module("frisbee_jax.sweep")
@@ -25,7 +26,7 @@ SETTINGS = dict(dt=0.05, t_end=3.0, rtol=1e-6, atol=1e-6, max_steps=800)
 
 def _throws(n, seed=0):
     rng = np.random.default_rng(seed)
-    f = {name: np.zeros(n) for name in fj.THROW_FIELDS}
+    f = {name: np.zeros(n) for name in fj.throw.THROW_FIELDS}
     f["speed"] = rng.uniform(10, 16, n)
     f["launch_angle"] = rng.uniform(0.0, 0.2, n)
     f["nose"] = rng.uniform(0.0, 0.1, n)
@@ -57,14 +58,14 @@ def test_sweep_equals_single_solves_and_marks_each_status(capsys):
         throw = fj.Throw(**{k: float(v[i]) for k, v in f.items()})
         single = fj.outcomes(throw, ULTRASTAR.coefficients, settings=result.settings)
         assert int(result.n_steps[i]) > 0
-        for name in fj.OUTCOME_NAMES:
+        for name in OUTCOME_NAMES:
             # The engine takes the same steps as diffeqsolve and accumulates the same
             # apex and turn; only the landing's Newton iteration differs (to 1e-12 s).
             expected = float(getattr(single, name))
             assert getattr(result.outcomes, name)[i] == pytest.approx(expected, rel=1e-9, abs=1e-9)
     # A throw that did not land has no outcomes: NaN, never a plausible number.
     for i in (2, 4, 5):
-        assert all(np.isnan(getattr(result.outcomes, name)[i]) for name in fj.OUTCOME_NAMES), i
+        assert all(np.isnan(getattr(result.outcomes, name)[i]) for name in OUTCOME_NAMES), i
     # The progress callable gets the throws done after each chunk; nothing is printed.
     assert calls == [(4, 7), (7, 7)]
     assert capsys.readouterr().err == ""
@@ -83,18 +84,18 @@ def test_chunks_as_they_finish_and_a_start_offset():
     assert [(c.start, c.stop) for c in chunks] == [(0, 4), (4, 8), (8, 10)]
     for c in chunks:
         np.testing.assert_array_equal(c.status, whole.status[c.start : c.stop])
-        for name in fj.OUTCOME_NAMES:
+        for name in OUTCOME_NAMES:
             np.testing.assert_array_equal(
                 getattr(c.outcomes, name), getattr(whole.outcomes, name)[c.start : c.stop]
             )
     assert chunks[1].labels[2] == "invalid_input"
-    assert all(np.isnan(getattr(chunks[1].outcomes, name)[2]) for name in fj.OUTCOME_NAMES)
+    assert all(np.isnan(getattr(chunks[1].outcomes, name)[2]) for name in OUTCOME_NAMES)
     rest = []
     tail = fj.sweep(batch, ULTRASTAR.coefficients, chunk_size=4, start=4, on_chunk=rest.append,
                     progress=lambda *a: rest.append(a), **SETTINGS)  # fmt: skip
     assert tail.start == 4 and len(tail) == 6 and tail.n_chunks == 2
     assert [getattr(c, "start", c) for c in rest] == [4, (8, 10), 8, (10, 10)]
-    for name in fj.OUTCOME_NAMES:
+    for name in OUTCOME_NAMES:
         # Exact: the blocks are those of the whole sweep.
         np.testing.assert_array_equal(
             getattr(tail.outcomes, name), getattr(whole.outcomes, name)[4:]
@@ -119,7 +120,7 @@ def test_results_are_modules_of_arrays():
     for r in (result, *chunks):
         assert isinstance(r, eqx.Module) and isinstance(r.outcomes, fj.Outcomes)
         leaves = jax.tree.leaves(r)
-        assert len(leaves) == len(fj.OUTCOME_NAMES) + 2  # the outcomes, status, n_steps
+        assert len(leaves) == len(OUTCOME_NAMES) + 2  # the outcomes, status, n_steps
         assert all(isinstance(x, np.ndarray) and x.shape == (len(r.status),) for x in leaves)
         np.testing.assert_array_equal(r.status, r.outcomes.status)
     doubled = jax.tree.map(lambda x: 2 * x, result)
@@ -129,7 +130,7 @@ def test_results_are_modules_of_arrays():
     keys = ["outcomes", "status", "n_steps", "start", "settings", "lane_efficiency",
             "n_devices", "chunk_size", "n_chunks", "seconds"]  # fmt: skip
     assert list(out) == keys
-    assert list(out["outcomes"]) == list(fj.OUTCOME_NAMES)
+    assert list(out["outcomes"]) == list(OUTCOME_NAMES)
     assert out["status"] == result.labels and out["status"][1] == "invalid_input"
     assert out["outcomes"]["range"][1] is None  # NaN: the throw did not land
     assert out["outcomes"]["range"][0] == float(result.outcomes.range[0])
@@ -180,7 +181,7 @@ def test_batched_coefficients():
     # Sweep a coefficient instead of the release: shared throw, batched C_M0.
     c = ULTRASTAR.coefficients
     values = jnp.array([0.0, 0.04, 0.0821])
-    fields = {n: jnp.full(3, getattr(c, n)) for n in fj.ALL_COEFFICIENT_NAMES}
+    fields = {n: jnp.full(3, getattr(c, n)) for n in fj.aerodynamics.ALL_COEFFICIENT_NAMES}
     batched = fj.Coefficients(**{**fields, "C_M0": values}, **c.options())
     throw = fj.Throw()
     settings = {**SETTINGS, "t_end": 6.0}  # all three land (the middle one after 3 s)

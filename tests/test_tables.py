@@ -295,7 +295,7 @@ def test_sweep_and_sensitivity_fly_table_discs():
     s = fj.sensitivity("range", dataclasses.replace(throws, speed=14.0), PC.coefficients,
                        PC.disc, dt=None)  # fmt: skip
     assert isinstance(s.coefficients, fj.TableCoefficients)
-    assert list(s.coefficients_dict()) == list(fj.TABLE_PARAMETER_NAMES)
+    assert list(s.coefficients_dict()) == list(fj.tables.TABLE_PARAMETER_NAMES)
     assert s.coefficients.C_L_scale > 0  # more lift, further
 
 
@@ -322,18 +322,18 @@ def _table_file(**over):
 
 
 def test_a_table_file_flies_on_its_tables_alone(tmp_path):
-    p = fj.disc_from_dict(_table_file())
+    p = fj.discs.disc_from_dict(_table_file())
     c = p.coefficients
     assert isinstance(c, fj.TableCoefficients) and c.roll_table is None
-    assert all(float(getattr(c, n)) == 0 for n in fj.RATE_NAMES)
+    assert all(float(getattr(c, n)) == 0 for n in fj.tables.RATE_NAMES)
     assert math.isclose(float(p.disc.area), math.pi * 0.211**2 / 4)
     # "rates": "ultrastar" takes the thesis's short-flight terms, in its convention.
-    r = fj.disc_from_dict(_table_file(rates="ultrastar")).coefficients
+    r = fj.discs.disc_from_dict(_table_file(rates="ultrastar")).coefficients
     assert r.as_dict()["C_Rr"] == 0.00171 and r.as_dict()["C_Rp"] == -0.0055
     assert r.as_dict()["C_Mq"] == -0.005 and r.as_dict()["C_Nr"] == 0.0000071
     path = tmp_path / "plate.json"
     path.write_text(json.dumps(_table_file()))
-    assert fj.load_disc(path).coefficients == c
+    assert fj.discs.load_disc(path).coefficients == c
 
 
 @pytest.mark.parametrize(
@@ -358,18 +358,18 @@ def test_bad_files_get_one_clear_line(tmp_path, over, message):
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(_table_file(**over)))  # json writes NaN for nan
     with pytest.raises(ValueError, match=message) as info:
-        fj.load_disc(path)
+        fj.discs.load_disc(path)
     assert "\n" not in str(info.value) and "bad.json" in str(info.value)
 
 
 def test_discs_json_round_trip(tmp_path):
     # Every preset, linear ones included, written by disc_to_json (what `frisbee
     # discs --json` writes) and read back: the same model.
-    for name in fj.DISC_PRESETS:
+    for name in fj.discs.DISC_PRESETS:
         p = fj.disc_preset(name)
         path = tmp_path / f"{name}.json"
-        path.write_text(json.dumps(fj.disc_to_json(p)))
-        back = fj.load_disc(path)
+        path.write_text(json.dumps(fj.discs.disc_to_json(p)))
+        back = fj.discs.load_disc(path)
         assert (back.name, back.source, back.notes) == (p.name, p.source, p.notes)
         assert jax.tree.map(float, back.disc) == jax.tree.map(float, p.disc)
         if isinstance(p.coefficients, fj.TableCoefficients):

@@ -205,7 +205,7 @@ def flights():
     trajectories = jax.vmap(one)(y0, coefficients, discs)
     results = {}
     for i, (name, label, s0) in enumerate(cases):
-        assert fj.status_name(trajectories.status[i]) == "landed", (name, label)
+        assert fj.simulation.status_name(trajectories.status[i]) == "landed", (name, label)
         reference = solve_thesis(s0, _coefficients(name), ts)
         n = reference[0].shape[0]
         ys = np.asarray(trajectories.ys[i])
@@ -328,7 +328,7 @@ def test_gravity_check_follows_damping_scale():
                           damping_scale="none")  # fmt: skip
     flat = fj.Environment(gravity=0.0)
     traj = fj.simulate(y0, raw, environment=flat, t_end=0.2, dt=None, ground=False)
-    assert fj.status_name(traj.status) == "reached_t_end"
+    assert fj.simulation.status_name(traj.status) == "reached_t_end"
     with pytest.raises(ValueError, match="C_Rp \\(on the rate scaled by sqrt\\(d/g\\)"):
         fj.simulate(y0, _replace(raw, damping_scale="sqrt(d/g)"), environment=flat,
                     t_end=0.2, dt=None, ground=False)  # fmt: skip
@@ -338,4 +338,4 @@ def test_gravity_check_follows_damping_scale():
     for c, expected in ((raw, "reached_t_end"), (_replace(raw, damping_scale="sqrt(d/g)"),
                                                  "invalid_input")):  # fmt: skip
         batch = jax.tree.map(lambda x: jnp.stack([x, x]), c)
-        assert [fj.status_name(s) for s in statuses(batch)] == [expected] * 2
+        assert [fj.simulation.status_name(s) for s in statuses(batch)] == [expected] * 2

@@ -33,7 +33,7 @@ def _random_throws(n, seed=1):
 def test_round_trip():
     for throw in _random_throws(25):
         back = fj.Throw.from_state(throw.to_state())
-        for name in fj.THROW_FIELDS:
+        for name in fj.throw.THROW_FIELDS:
             # Exact up to a few ulps of trigonometry.
             assert float(getattr(back, name)) == pytest.approx(
                 float(getattr(throw, name)), abs=1e-12
@@ -43,7 +43,7 @@ def test_round_trip():
 
 
 def test_state_to_throw_to_state_for_the_paper_flights():
-    for name in fj.FLIGHTS:
+    for name in fj.presets.FLIGHTS:
         s = fj.paper_flight(name).state0
         np.testing.assert_allclose(fj.Throw.from_state(s).to_state().to_array(), s.to_array(),
                                    atol=1e-12)  # fmt: skip
@@ -75,7 +75,7 @@ def test_signs():
 
 
 def test_the_paper_throws_are_right_hand_backhands():
-    for name in fj.FLIGHTS:
+    for name in fj.presets.FLIGHTS:
         throw = fj.Throw.from_state(fj.paper_flight(name).state0)
         assert float(throw.spin) < 0
 
@@ -86,10 +86,12 @@ def test_to_state_is_differentiable():
     from jax.test_util import check_grads
 
     def state(values):
-        return fj.Throw(**dict(zip(fj.THROW_FIELDS, values, strict=True))).to_state().to_array()
+        return (
+            fj.Throw(**dict(zip(fj.throw.THROW_FIELDS, values, strict=True))).to_state().to_array()
+        )
 
     throw = _random_throws(1, seed=3)[0]
-    values = jnp.asarray([float(getattr(throw, f)) for f in fj.THROW_FIELDS])
+    values = jnp.asarray([float(getattr(throw, f)) for f in fj.throw.THROW_FIELDS])
     check_grads(state, (values,), order=2, modes=("fwd", "rev"), eps=1e-6, atol=1e-6, rtol=1e-6)
 
 

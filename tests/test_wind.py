@@ -20,7 +20,7 @@ def test_moving_with_the_wind_feels_no_aerodynamic_force():
     env = fj.Environment(wind=W)
     # Flat disc (alpha = 0 is irrelevant: the air-relative velocity is zero).
     y = jnp.zeros(12).at[2].set(1.0).at[3].set(5.0 * np.cos(0.7)).at[4].set(5.0 * np.sin(0.7))
-    F, M = fj.aero_forces_moments(y, ULTRASTAR.coefficients, fj.Disc(), env)
+    F, M = fj.aerodynamics.aero_forces_moments(y, ULTRASTAR.coefficients, fj.Disc(), env)
     np.testing.assert_allclose(F, 0.0, atol=1e-15)
     np.testing.assert_allclose(M, 0.0, atol=1e-15)
     # Over a short flight only gravity acts at first: the air-relative speed g t

@@ -495,7 +495,8 @@ def add_solver_options(
 
 def markers_from(spec: str):
     """The markers of ``--markers`` (a file or ``default``) and a label."""
-    from .. import default_markers, read_markers_json
+    from ..io import read_markers_json
+    from ..markers import default_markers
 
     if spec == "default":
         return default_markers(), "default layout"

@@ -9,9 +9,6 @@ from pathlib import Path
 import numpy as np
 
 from .. import (
-    COEFFICIENT_SETS,
-    DEFAULT_DISC,
-    DISC_PRESETS,
     Coefficients,
     Disc,
     Environment,
@@ -19,10 +16,10 @@ from .. import (
     Throw,
     air_density,
     disc_preset,
-    load_coefficients,
-    load_disc,
     paper_flight,
 )
+from ..discs import DEFAULT_DISC, DISC_PRESETS, load_coefficients, load_disc
+from ..presets import COEFFICIENT_SETS
 from ._common import (
     DEFAULT_AIR_DENSITY,
     DEFAULT_FLIGHT,

@@ -9,23 +9,19 @@ from pathlib import Path
 import numpy as np
 
 from .. import (
-    COEFFICIENT_SETS,
-    DEFAULT_DISC,
-    FLIGHTS,
-    STATE_NAMES,
     Environment,
     Range,
     design_throw,
     disc_preset,
-    output_times,
     paper_flight,
-    plot_path,
-    plot_states,
-    save_figure,
     simulate,
 )
+from ..discs import DEFAULT_DISC
 from ..io import json_safe, write_csv, write_json, write_text
-from ..plot import plot_design
+from ..plot import plot_design, plot_path, plot_states, save_figure
+from ..presets import COEFFICIENT_SETS, FLIGHTS
+from ..simulation import output_times
+from ..state import STATE_NAMES
 from ._common import (
     PROG,
     SUMMARY_WIDTH,

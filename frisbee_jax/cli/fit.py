@@ -6,17 +6,11 @@ import sys
 import warnings
 from pathlib import Path
 
-from .. import (
-    ALL_COEFFICIENT_NAMES,
-    COEFFICIENT_NAMES,
-    DEFAULT_DISC,
-    FLIGHT_COLUMNS,
-    fit,
-    read_flight_csv,
-    save_figure,
-)
-from ..io import write_json
-from ..plot import plot_fit
+from .. import fit
+from ..aerodynamics import ALL_COEFFICIENT_NAMES, COEFFICIENT_NAMES
+from ..discs import DEFAULT_DISC
+from ..io import FLIGHT_COLUMNS, read_flight_csv, write_json
+from ..plot import plot_fit, save_figure
 from ._common import (
     DEFAULT_FLIGHT,
     DEFAULT_TOL,
