@@ -234,9 +234,11 @@ def test_progress_bar_shows_the_best_value_of_the_objective(capsys):
     show(1, -41.5)
     show(2, -42.25)
     show.close()
+    text = capsys.readouterr().err
+    assert "design" in text and "2/5" in text and "best range [m] 42.25" in text
     quiet = _Progress(False, 5, fj.Range())
     quiet(1, -1.0)
     quiet.close()
-    text = capsys.readouterr().err
-    assert "design" in text and "2/5" in text and "best range [m] 42.25" in text
-    assert "1.0" not in text  # the disabled bar shows nothing
+    # The disabled bar shows nothing.  (Read apart from the bar above, whose rate,
+    # e.g. "11.0step/s", may hold any digits.)
+    assert capsys.readouterr() == ("", "")

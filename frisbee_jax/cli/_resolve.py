@@ -47,7 +47,7 @@ def _split_disc_spec(spec: str) -> tuple[str, str | None]:
 
 
 def load_disc_spec(spec: str):
-    """The :class:`~frisbee_jax.DiscPreset` of a ``--disc`` file spec."""
+    """The :class:`~frisbee_jax.discs.DiscPreset` of a ``--disc`` file spec."""
     path, name = _split_disc_spec(spec)
     try:
         return load_disc(Path(path), name)

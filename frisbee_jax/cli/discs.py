@@ -140,10 +140,9 @@ def add(subparsers) -> None:
 
 
 def run(args) -> int:
-    from .._plot_discs import plot_coefficients
     from ..discs import disc_preset, disc_to_json
     from ..io import write_json
-    from ..plot import save_figure
+    from ..plot import plot_coefficients, save_figure
     from ._resolve import load_disc_spec
 
     presets = [disc_preset(name) for name in DISC_PRESET_NAMES]
