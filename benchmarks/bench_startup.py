@@ -7,7 +7,7 @@ every condition alike), with the load average before and after:
 * ``frisbee simulate --throw speed=14,...``:
   * ``no cache``: ``FRISBEE_NO_CACHE=1`` (for reference);
   * ``cold``: an empty ``FRISBEE_CACHE_DIR`` (compiles, and fills the cache);
-  * ``warm``: the same again on the cache the cold run filled (target <= 40 % of cold).
+  * ``warm``: the same again on the cache the cold run filled (target <= 25 % of cold, issue 11).
 
 Per run: the time to the first line on stdout (the summary is printed once the
 solve is done) and the total process time; per condition the median over the
@@ -144,8 +144,8 @@ def main():
           " (<= 0.5 s)")  # fmt: skip
     for i, what in ((1, "total"), (0, "first output")):
         frac = warm[i] / cold[i]
-        print(f"   warm / cold ({what}): {frac:.1%} -> {'met' if frac <= 0.40 else 'NOT met'}"
-              " (<= 40 %)")  # fmt: skip
+        print(f"   warm / cold ({what}): {frac:.1%} -> {'met' if frac <= 0.25 else 'NOT met'}"
+              " (<= 25 %)")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -11,9 +11,8 @@ fits), :data:`THROUGHPUT` (sweeps: Dopri8 at 1e-6, chosen by measurement) and
 
 import dataclasses
 import math
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
-import diffrax
 import equinox as eqx
 
 from . import _defaults
@@ -26,7 +25,12 @@ SOLVERS = ("tsit5", "dopri5", "dopri8")
 ADJOINTS = ("reverse", "forward")
 """How derivatives are taken through a solve (see :class:`SolveSettings`)."""
 
-_SOLVER_CLASSES = {"tsit5": diffrax.Tsit5, "dopri5": diffrax.Dopri5, "dopri8": diffrax.Dopri8}
+# diffrax is imported where a solve is built, not here: a process that runs a solve
+# from the store of traced programs (_exported.py) never imports it.
+if TYPE_CHECKING:
+    import diffrax
+
+_SOLVER_CLASSES = {"tsit5": "Tsit5", "dopri5": "Dopri5", "dopri8": "Dopri8"}
 
 
 class SolveSettings(eqx.Module):
@@ -105,12 +109,16 @@ class SolveSettings(eqx.Module):
             root_tol=_defaults.ACCURATE["root_tol"],
         )
 
-    def diffrax_solver(self) -> diffrax.AbstractAdaptiveSolver:
+    def diffrax_solver(self) -> "diffrax.AbstractAdaptiveSolver":
         """The diffrax solver instance."""
-        return _SOLVER_CLASSES[self.solver]()
+        import diffrax
 
-    def diffrax_adjoint(self) -> diffrax.AbstractAdjoint:
+        return getattr(diffrax, _SOLVER_CLASSES[self.solver])()
+
+    def diffrax_adjoint(self) -> "diffrax.AbstractAdjoint":
         """The diffrax adjoint instance."""
+        import diffrax
+
         if self.adjoint == "forward":
             return diffrax.ForwardMode()
         return diffrax.RecursiveCheckpointAdjoint()

@@ -19,14 +19,13 @@ The solver settings are one :class:`~frisbee_jax.SolveSettings` (``settings.py``
 import enum
 import math
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-import optimistix as optx
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
+from . import _exported
 from ._checks import Inputs, check_inputs, check_output_times, invalid_input_mask
 from .aerodynamics import Coefficients
 from .dynamics import Model, to_internal, to_paper, vector_field
@@ -216,6 +215,8 @@ def prepare(y0, coefficients, disc, environment, t_end, ground):
 
 def solve_status(invalid, sol, ground):
     """``(status, landed)`` of a diffrax solution of :func:`diffeqsolve`."""
+    import diffrax
+
     res = sol.result
     landed = (res == diffrax.RESULTS.event_occurred) if ground else jnp.asarray(False)
     status = jnp.select(
@@ -240,6 +241,9 @@ def solve_status(invalid, sol, ground):
 
 def diffeqsolve(z0, model, t_end, saveat, settings: SolveSettings, ground: bool, root_tol):
     """diffrax's ``diffeqsolve`` of the internal field with the ground event."""
+    import diffrax
+    import optimistix as optx
+
     event = None
     if ground:
         event = diffrax.Event(_ground, root_finder=optx.Newton(rtol=root_tol, atol=root_tol))
@@ -266,6 +270,8 @@ def _paper(t, z, model):
 
 @eqx.filter_jit
 def _solve(y0, coefficients, disc, environment, t_end, ts, ground, settings, root_tol):
+    import diffrax
+
     invalid, z0, model, t_end = prepare(y0, coefficients, disc, environment, t_end, ground)
     invalid |= invalid_input_mask(Inputs(ts=ts))
     # The output times are kept inside [0, t_end] so that nothing inside the
@@ -408,6 +414,17 @@ def simulate(
     check_output_times(ts, t_end)
     root_tol = settings.root_tolerance(float(jnp.finfo(dtype).eps))
     t_end = jnp.asarray(t_end, dtype=y0.dtype)
-    return _solve(
-        y0, coefficients, disc, environment, t_end, ts, bool(ground), settings.solve_key(), root_tol
+    # Through the store of traced programs when the command line set one up
+    # (_exported.py): a later process runs this solve without tracing it.
+    return _exported.call(
+        "simulation._solve", _solve, (y0, coefficients, disc, environment, t_end, ts),
+        (bool(ground), settings.solve_key(), root_tol), _trajectory_tree(),
+    )  # fmt: skip
+
+
+def _trajectory_tree():
+    """The tree structure of a :class:`Trajectory` (every field an array)."""
+    z = np.zeros(())
+    return jax.tree.structure(
+        Trajectory(ts=z, ys=z, t_final=z, y_final=z, landed=z, status=z, n_steps=z)
     )

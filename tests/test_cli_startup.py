@@ -268,6 +268,8 @@ def test_corrupt_or_misnamed_cache_entries_give_the_same_answer(tmp_path):
     entries = _entries(directory)
     assert len(entries) >= 4 and _all_valid(entries)
     names = set(entries)
+    # The traced solve is stored too (frisbee_jax/_exported.py), damaged below with the rest.
+    assert [n for n in names if n.startswith("export-solve-")], names
 
     # 2. Every entry damaged, one of three ways: truncated to half (a write cut short),
     # random bytes of the same length, or the valid entry of another computation under

@@ -16,7 +16,10 @@ configuration):
   command runs without the cache.  A failed write later: one warning, no more
   writes;
 * a JAX cache configured by the user (``JAX_COMPILATION_CACHE_DIR``) is left as it
-  is, JAX's own.
+  is, JAX's own;
+* the traced solves are kept in the same directory, as checked entries too
+  (``export-*.entry``, ``frisbee_jax/_exported.py``): a warm run neither traces nor
+  compiles them.
 
 Why JAX's own file cache is not used as it is: JAX trusts its entries.  An entry
 that does not decompress (truncated, overwritten) gives a warning and a
@@ -180,4 +183,9 @@ def enable_compilation_cache(environ=os.environ) -> Path | None:
         jax.config.update("jax_compilation_cache_dir", str(path))  # last: this turns it on
     except Exception:  # a JAX whose internals differ: run without the cache
         return None
+    # The traced solves go into the same checked directory (frisbee_jax/_exported.py),
+    # so that a warm run neither traces nor compiles them.
+    from .. import _exported
+
+    _exported.use_store(checked(path))
     return path

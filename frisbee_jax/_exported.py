@@ -1,0 +1,162 @@
+"""Traced programs kept across processes as serialised ``jax.export`` programs.
+
+A process that calls a jitted solve pays for tracing it (diffrax's loop, the
+events, the root find: 2–5 s on a laptop core) before XLA compiles it, and JAX's
+persistent compilation cache saves only the compile.  :func:`call` saves the
+trace too: the first call exports the traced function (``jax.export``) and puts
+the serialised program into a *store*; a later process with the same store
+deserialises it and runs it, and never traces the solve (XLA's compile of it
+then comes from the compilation cache).
+
+The store is off unless one is given with :func:`use_store` (the command line
+gives its checked cache directory, ``cli/_cache.py``, whose entries carry a
+digest of their key and contents: a damaged entry is a miss).  The library never
+turns it on by itself and never writes files of its own accord.
+
+When an entry may be used: its key is the SHA-256 of everything the traced
+program depends on —
+
+* the function's name and the static arguments (``repr``);
+* the tree structure, shapes and dtypes of the array arguments;
+* the source of this package (every ``.py`` file) and the versions of JAX,
+  jaxlib and the libraries it traces through (diffrax, equinox, lineax,
+  optimistix, interpax);
+* the JAX settings read while tracing (x64, dtype promotion, the default
+  backend) and ``EQX_ON_ERROR``.
+
+Anything else (traced arguments under ``jit``/``vmap``/``grad``, a leaf that is
+not an array, a store that cannot be read, an entry that does not deserialise or
+does not match) falls back to calling the function as usual, so the store can
+make a call faster but never change its result.
+"""
+
+import hashlib
+import importlib.metadata
+import os
+from pathlib import Path
+
+_LIBRARIES = ("jax", "jaxlib", "diffrax", "equinox", "lineax", "optimistix", "interpax")
+_PREFIX = "export-"
+
+_store = None  # an object with get(key) -> bytes | None and put(key, bytes)
+_loaded: dict[str, object] = {}  # key -> the jitted call of a loaded program
+_fingerprint: str | None = None
+
+
+def use_store(store) -> None:
+    """Keeps exported programs in ``store`` (``get(key) -> bytes | None``,
+    ``put(key, data)``) from now on in this process; ``None`` turns it off."""
+    global _store
+    _store = store
+    _loaded.clear()
+
+
+def _source_fingerprint() -> str:
+    """SHA-256 of the package's source and of the versions of what it traces through."""
+    global _fingerprint
+    if _fingerprint is None:
+        h = hashlib.sha256()
+        root = Path(__file__).resolve().parent
+        for path in sorted(root.rglob("*.py")):
+            h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes())
+        for name in _LIBRARIES:
+            try:
+                version = importlib.metadata.version(name)
+            except importlib.metadata.PackageNotFoundError:
+                version = "-"
+            h.update(f"{name}={version}\0".encode())
+        _fingerprint = h.hexdigest()
+    return _fingerprint
+
+
+def _key(name: str, treedef, leaves, static) -> str:
+    import jax
+
+    avals = [(tuple(x.shape), str(x.dtype), bool(getattr(x, "weak_type", False))) for x in leaves]
+    parts = [
+        name,
+        _source_fingerprint(),
+        repr(static),
+        str(treedef),
+        repr(avals),
+        repr((jax.config.jax_enable_x64, jax.config.jax_numpy_dtype_promotion)),
+        jax.default_backend(),
+        os.environ.get("EQX_ON_ERROR", ""),
+    ]
+    digest = hashlib.sha256("\0".join(parts).encode()).hexdigest()[:40]
+    return f"{_PREFIX}{name.rsplit('.', 1)[-1].strip('_')}-{digest}"
+
+
+def _callable(exported, leaves, n_out: int):
+    """The jitted call of ``exported`` if it takes ``leaves`` and returns ``n_out``
+    arrays, else None."""
+    import jax
+
+    avals = [(tuple(a.shape), a.dtype) for a in exported.in_avals]
+    if avals != [(tuple(x.shape), x.dtype) for x in leaves] or len(exported.out_avals) != n_out:
+        return None
+    return jax.jit(exported.call)
+
+
+def call(name: str, fn, dynamic: tuple, static: tuple, out_treedef):
+    """``fn(*dynamic, *static)``, through the store when one is set.
+
+    ``dynamic``: the array arguments (pytrees of concrete arrays); ``static``: the
+    hashable rest, part of the key; ``out_treedef``: the tree structure of the
+    result, to rebuild it from the exported program's flat outputs.
+    """
+    if _store is None:
+        return fn(*dynamic, *static)
+    import jax
+
+    leaves, treedef = jax.tree.flatten(dynamic)
+    if not all(isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer) for x in leaves):
+        return fn(*dynamic, *static)
+    key = _key(name, treedef, leaves, static)
+    run = _loaded.get(key)
+    if run is None:
+        run = _load(key, leaves, out_treedef.num_leaves)
+    if run is None:
+        run = _export(key, fn, treedef, leaves, static, out_treedef)
+    if run is None:
+        return fn(*dynamic, *static)
+    _loaded[key] = run
+    return jax.tree.unflatten(out_treedef, run(*leaves))
+
+
+def _load(key: str, leaves, n_out: int):
+    import jax
+
+    try:
+        data = _store.get(key)
+        if data is None:
+            return None
+        return _callable(jax.export.deserialize(bytearray(data)), leaves, n_out)
+    except Exception:  # unreadable, or not a program of this JAX: trace it again
+        return None
+
+
+def _export(key: str, fn, treedef, leaves, static, out_treedef):
+    import jax
+
+    def flat(*args):
+        out = fn(*jax.tree.unflatten(treedef, args), *static)
+        out_leaves, tree = jax.tree.flatten(out)
+        if tree != out_treedef:
+            raise TypeError(f"unexpected result structure {tree}")
+        # Strongly typed: a deserialised program's results are (its avals do not keep
+        # weak types), so that this process and a later one get the same arrays and
+        # compile the same programs for what they do with them.
+        return [jax.numpy.asarray(x, x.dtype) for x in out_leaves]
+
+    try:
+        specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
+        exported = jax.export.export(jax.jit(flat))(*specs)
+        data = bytes(exported.serialize())
+    except Exception:  # a program jax.export cannot take (a host callback, ...)
+        return None
+    try:
+        _store.put(key, data)
+    except Exception:
+        pass  # not kept: the program still runs
+    return _callable(exported, leaves, out_treedef.num_leaves)

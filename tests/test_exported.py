@@ -1,0 +1,93 @@
+"""The store of traced programs (frisbee_jax/_exported.py): a stored solve runs without
+being traced again and gives the same trajectory; anything that does not match is a
+miss, never a wrong answer."""
+
+import jax
+import numpy as np
+import pytest
+
+import frisbee_jax as fj
+import frisbee_jax.simulation as simulation
+from frisbee_jax import _exported
+from tests.helpers import THROW, ULTRASTAR, assert_tree_allclose
+
+
+class Store(dict):
+    """An in-memory store that counts its writes."""
+
+    puts = 0
+
+    def put(self, key, data):
+        self.puts += 1
+        self[key] = data
+
+
+@pytest.fixture
+def store():
+    s = Store()
+    _exported.use_store(s)
+    yield s
+    _exported.use_store(None)
+
+
+def _fly(throw=THROW, **overrides):
+    return fj.simulate(throw.to_state(), ULTRASTAR.coefficients, ULTRASTAR.disc, **overrides)
+
+
+def _no_trace(*args, **kwargs):
+    raise AssertionError("the solve was traced")
+
+
+def test_a_stored_solve_runs_in_a_new_process_without_a_trace(store, monkeypatch):
+    first = _fly()
+    assert first.status_name == "landed"
+    assert [k.startswith("export-solve-") for k in store] == [True] and store.puts == 1
+    # What a new process sees: nothing loaded yet, the store on disk.
+    _exported._loaded.clear()
+    monkeypatch.setattr(simulation, "_solve", _no_trace)
+    again = _fly()
+    assert_tree_allclose(again, first, rtol=0.0, atol=0.0)
+    assert store.puts == 1
+    monkeypatch.undo()
+    _exported.use_store(None)
+    assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)  # the usual path
+
+
+def test_new_values_reuse_the_program_and_new_structures_get_their_own(store):
+    _fly()
+    _fly(fj.Throw(speed=12.0, spin=-40.0, height=1.5))  # new values: the same program
+    assert store.puts == 1
+    _fly(rtol=1e-8)  # static settings: a program of their own
+    _fly(t_end=7.0)  # another output grid: other shapes
+    assert store.puts == 3 and len(store) == 3
+
+
+def test_damaged_or_foreign_entries_are_misses(store, monkeypatch):
+    first = _fly()
+    (key,) = store
+    good = store[key]
+    _fly(dt=0.02)
+    other = next(v for k, v in store.items() if k != key)
+    for damaged in (good[: len(good) // 2], b"\0" * 64, other):
+        store[key] = damaged
+        _exported._loaded.clear()
+        puts = store.puts
+        assert_tree_allclose(_fly(), first, rtol=0.0, atol=0.0)
+        assert store.puts == puts + 1 and store[key] != damaged  # exported again, put back
+    _exported._loaded.clear()
+    monkeypatch.setattr(simulation, "_solve", _no_trace)
+    assert_tree_allclose(_fly(), first, rtol=0.0, atol=0.0)  # and it loads
+
+
+def test_traced_inputs_and_a_failing_store_fall_back_to_the_solve(store, monkeypatch):
+    y0s = jax.numpy.stack([THROW.to_state().to_array()] * 2)
+    batch = jax.vmap(lambda y0: fj.simulate(y0, ULTRASTAR.coefficients, ULTRASTAR.disc, dt=None))(
+        y0s
+    )
+    assert list(np.asarray(batch.status)) == [fj.Status.LANDED] * 2 and not store
+
+    def broken(key, data):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(store, "put", broken)
+    assert _fly().status_name == "landed"
