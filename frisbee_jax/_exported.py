@@ -98,28 +98,29 @@ def _callable(exported, leaves, n_out: int):
     return jax.jit(exported.call)
 
 
-def call(name: str, fn, dynamic: tuple, static: tuple, out_treedef):
-    """``fn(*dynamic, *static)``, through the store when one is set.
+def call(name: str, fn, args: tuple, static, out_treedef):
+    """``fn(*args)``, through the store when one is set.
 
-    ``dynamic``: the array arguments (pytrees of concrete arrays); ``static``: the
-    hashable rest, part of the key; ``out_treedef``: the tree structure of the
+    ``args``: the array arguments (pytrees of concrete arrays); ``static``: whatever
+    else the traced program depends on (its ``repr`` is part of the key: the static
+    arguments that ``fn`` closes over); ``out_treedef``: the tree structure of the
     result, to rebuild it from the exported program's flat outputs.
     """
     if _store is None:
-        return fn(*dynamic, *static)
+        return fn(*args)
     import jax
 
-    leaves, treedef = jax.tree.flatten(dynamic)
+    leaves, treedef = jax.tree.flatten(args)
     if not all(isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer) for x in leaves):
-        return fn(*dynamic, *static)
+        return fn(*args)
     key = _key(name, treedef, leaves, static)
     run = _loaded.get(key)
     if run is None:
         run = _load(key, leaves, out_treedef.num_leaves)
     if run is None:
-        run = _export(key, fn, treedef, leaves, static, out_treedef)
+        run = _export(key, fn, treedef, leaves, out_treedef)
     if run is None:
-        return fn(*dynamic, *static)
+        return fn(*args)
     _loaded[key] = run
     return jax.tree.unflatten(out_treedef, run(*leaves))
 
@@ -136,11 +137,11 @@ def _load(key: str, leaves, n_out: int):
         return None
 
 
-def _export(key: str, fn, treedef, leaves, static, out_treedef):
+def _export(key: str, fn, treedef, leaves, out_treedef):
     import jax
 
     def flat(*args):
-        out = fn(*jax.tree.unflatten(treedef, args), *static)
+        out = fn(*jax.tree.unflatten(treedef, args))
         out_leaves, tree = jax.tree.flatten(out)
         if tree != out_treedef:
             raise TypeError(f"unexpected result structure {tree}")

@@ -46,13 +46,14 @@ import numpy as np
 import optax
 from jaxtyping import Float
 
+from . import _exported
 from ._text import SUMMARY_WIDTH, fill, number
 from .aerodynamics import Coefficients
 from .objectives import Objective
 from .outcomes import Outcomes, flight_outcomes, outcome_status_label
 from .parameters import Disc, Environment
 from .settings import DESIGN, SolveSettings
-from .simulation import LANDED, resolve_settings, simulate
+from .simulation import LANDED, _trajectory_tree, resolve_settings, simulate
 from .state import State
 from .throw import THROW_FIELDS, Throw
 
@@ -505,7 +506,8 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     """The jitted, vmapped update step and evaluation of one design problem.  Cached by
     structure, so designs with new values (model, objective numbers, bounds, fixed
     values, learning rate, step budget) do not recompile."""
-    del objective_structure  # the key only: the objective itself comes in with the model
+    # objective_structure: a key only (of this cache and of the store's entries); the
+    # objective itself comes in with the model.
     default_optimizer = optimizer is _DEFAULT_OPTIMIZER
 
     def flight(z, model):
@@ -580,7 +582,24 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     def evaluate_all(z, model):
         return jax.lax.map(lambda zi: evaluate(zi, model), z)
 
-    return jax.jit(step), jax.jit(evaluate_all)
+    step, evaluate_all = jax.jit(step), jax.jit(evaluate_all)
+    if not default_optimizer:  # no stable key for the caller's optimizer: traced as usual
+        return step, evaluate_all
+    # Through the store of traced programs when the command line set one up
+    # (_exported.py): a later `frisbee design` runs these without tracing them.
+    key = (str(objective_structure), free, fixed_names, settings)
+    leaf = jax.tree.structure(0)
+    evaluated = jax.tree_util.treedef_tuple((leaf, leaf, _trajectory_tree()))
+
+    def run_step(z, opt_state, best_loss, best_z, alive, lr, model):
+        args = (z, opt_state, best_loss, best_z, alive, lr, model)
+        out = jax.tree.structure((z, opt_state, best_loss, best_z, alive, alive))
+        return _exported.call("design.step", step, args, key, out)
+
+    def run_evaluate(z, model):
+        return _exported.call("design.evaluate", evaluate_all, (z, model), key, evaluated)
+
+    return run_step, run_evaluate
 
 
 class _Progress:

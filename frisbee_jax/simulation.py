@@ -416,9 +416,10 @@ def simulate(
     t_end = jnp.asarray(t_end, dtype=y0.dtype)
     # Through the store of traced programs when the command line set one up
     # (_exported.py): a later process runs this solve without tracing it.
+    static = (bool(ground), settings.solve_key(), root_tol)
     return _exported.call(
-        "simulation._solve", _solve, (y0, coefficients, disc, environment, t_end, ts),
-        (bool(ground), settings.solve_key(), root_tol), _trajectory_tree(),
+        "simulation._solve", lambda *args: _solve(*args, *static),
+        (y0, coefficients, disc, environment, t_end, ts), static, _trajectory_tree(),
     )  # fmt: skip
 
 

@@ -91,3 +91,25 @@ def test_traced_inputs_and_a_failing_store_fall_back_to_the_solve(store, monkeyp
 
     monkeypatch.setattr(store, "put", broken)
     assert _fly().status_name == "landed"
+
+
+@pytest.mark.slow  # two design compilations (about 30 s each)
+def test_a_stored_design_step_gives_the_same_design_without_a_trace(store, monkeypatch):
+    import frisbee_jax.design as design
+
+    def run():
+        return fj.design_throw(
+            fj.Range(), fj.Coefficients.zero(), free=("launch_angle",),
+            fixed={"speed": 10.0, "height": 1.0, "spin": -60.0}, dt=0.05, t_end=2.0,
+            starts=2, steps=3, seed=0, progress=False,
+        )  # fmt: skip
+
+    first = run()
+    assert sorted(k.rsplit("-", 1)[0] for k in store) == ["export-evaluate", "export-step"]
+    _exported._loaded.clear()
+    design._builders.cache_clear()  # a new process: nothing traced yet
+    monkeypatch.setattr(design, "simulate", _no_trace)  # called only while tracing
+    again = run()
+    assert (again.value, again.steps, again.stopped) == (first.value, first.steps, first.stopped)
+    np.testing.assert_array_equal(again.history, first.history)
+    assert again.throw == first.throw and store.puts == 2
