@@ -30,6 +30,7 @@ does not match) falls back to calling the function as usual, so the store can
 make a call faster but never change its result.
 """
 
+import contextlib
 import hashlib
 import importlib.metadata
 import os
@@ -40,6 +41,7 @@ _PREFIX = "export-"
 
 _store = None  # an object with get(key) -> bytes | None and put(key, bytes)
 _loaded: dict[str, object] = {}  # key -> the jitted call of a loaded program
+_keys: dict[tuple, str] = {}  # what a key was made of -> the key
 _fingerprint: str | None = None
 
 
@@ -72,19 +74,30 @@ def _source_fingerprint() -> str:
 def _key(name: str, treedef, leaves, static) -> str:
     import jax
 
-    avals = [(tuple(x.shape), str(x.dtype), bool(getattr(x, "weak_type", False))) for x in leaves]
+    avals = tuple(
+        (tuple(x.shape), str(x.dtype), bool(getattr(x, "weak_type", False))) for x in leaves
+    )
+    config = (jax.config.jax_enable_x64, jax.config.jax_numpy_dtype_promotion)
+    memo = (name, treedef, avals, static, config)  # a design step calls this every step
+    try:
+        return _keys[memo]
+    except (KeyError, TypeError):  # TypeError: an unhashable static part
+        pass
     parts = [
         name,
         _source_fingerprint(),
         repr(static),
         str(treedef),
         repr(avals),
-        repr((jax.config.jax_enable_x64, jax.config.jax_numpy_dtype_promotion)),
+        repr(config),
         jax.default_backend(),
         os.environ.get("EQX_ON_ERROR", ""),
     ]
     digest = hashlib.sha256("\0".join(parts).encode()).hexdigest()[:40]
-    return f"{_PREFIX}{name.rsplit('.', 1)[-1].strip('_')}-{digest}"
+    key = f"{_PREFIX}{name.rsplit('.', 1)[-1].strip('_')}-{digest}"
+    with contextlib.suppress(TypeError):
+        _keys[memo] = key
+    return key
 
 
 def _callable(exported, leaves, n_out: int):

@@ -57,7 +57,7 @@ def test_new_values_reuse_the_program_and_new_structures_get_their_own(store):
     _fly()
     _fly(fj.Throw(speed=12.0, spin=-40.0, height=1.5))  # new values: the same program
     assert store.puts == 1
-    _fly(rtol=1e-8)  # static settings: a program of their own
+    _fly(rtol=1e-6)  # static settings (ACCURATE has 1e-8): a program of their own
     _fly(t_end=7.0)  # another output grid: other shapes
     assert store.puts == 3 and len(store) == 3
 
