@@ -40,7 +40,7 @@ import importlib
 import sys
 import types
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 # Every public name and the submodule that defines it: the one place to add or
 # remove a public name (``__all__`` and ``dir()`` follow it).
