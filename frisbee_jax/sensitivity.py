@@ -18,6 +18,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Float
 
+from . import _exported
 from ._text import UNITS
 from .aerodynamics import Coefficients
 from .outcomes import OUTCOME_NAMES, outcome_inputs, outcome_status_label, outcomes
@@ -175,25 +176,35 @@ def sensitivity(
     names = coefficients.parameter_names  # ALL_COEFFICIENT_NAMES, or a table disc's
     c0 = jnp.stack([getattr(coefficients, n) for n in names]).astype(y0.dtype)
 
-    def f(y, c):
+    def f(y, c, coefficients, disc, environment):
         model = dataclasses.replace(coefficients, **dict(zip(names, c, strict=True)))
         o = outcomes(y, model, disc, environment, **settings)
         return getattr(o, field), o.status
 
+    model = (coefficients, disc, environment)
     if settings.setdefault("adjoint", "forward") == "forward":
         # Forward mode, one tangent per input: measured to compile in about 60 % of
         # the time of the reverse pass through the saved steps (benchmarks/README.md).
         n = y0.shape[0]
 
-        def with_value(x):
-            value, status = f(x[:n], x[n:])
-            return value, (value, status)
+        def jacobian(x, *model):
+            def with_value(x):
+                value, status = f(x[:n], x[n:], *model)
+                return value, (value, status)
 
-        jac, (value, status) = jax.jacfwd(with_value, has_aux=True)(jnp.concatenate([y0, c0]))
+            return jax.jacfwd(with_value, has_aux=True)(x)
+
+        # Through the store of traced programs when the command line set one up
+        # (_exported.py): a later `frisbee sensitivity` does not trace it again.
+        key = (field, names, tuple(sorted(settings.items())))
+        jac, (value, status) = _exported.call(
+            "sensitivity.jacobian", jacobian, (jnp.concatenate([y0, c0]), *model),
+            key, jax.tree.structure((0, (0, 0))),
+        )  # fmt: skip
         g_state, g_coef = jac[:n], jac[n:]
     else:
         (value, status), (g_state, g_coef) = jax.value_and_grad(f, argnums=(0, 1), has_aux=True)(
-            y0, c0
+            y0, c0, *model
         )
     value = float(value)
     if int(status) != LANDED:

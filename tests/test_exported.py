@@ -2,6 +2,8 @@
 being traced again and gives the same trajectory; anything that does not match is a
 miss, never a wrong answer."""
 
+import importlib
+
 import jax
 import numpy as np
 import pytest
@@ -113,3 +115,21 @@ def test_a_stored_design_step_gives_the_same_design_without_a_trace(store, monke
     assert (again.value, again.steps, again.stopped) == (first.value, first.steps, first.stopped)
     np.testing.assert_array_equal(again.history, first.history)
     assert again.throw == first.throw and store.puts == 2
+
+
+def test_a_stored_sensitivity_equals_the_traced_one(store, monkeypatch):
+    # The module (``import frisbee_jax.sensitivity as m`` gives the public function).
+    sensitivity = importlib.import_module("frisbee_jax.sensitivity")
+    flight = fj.paper_flight("bffl8")
+
+    def run():
+        return fj.sensitivity("range", flight.state0, flight.table1)
+
+    first = run()
+    assert [k.rsplit("-", 1)[0] for k in store] == ["export-jacobian"]
+    _exported._loaded.clear()
+    monkeypatch.setattr(sensitivity, "outcomes", _no_trace)  # called only while tracing
+    assert_tree_allclose(run(), first, rtol=0.0, atol=0.0)
+    monkeypatch.undo()
+    _exported.use_store(None)
+    assert_tree_allclose(run(), first, rtol=1e-12, atol=1e-12)  # the usual path
