@@ -27,7 +27,10 @@ program depends on —
 Anything else (traced arguments under ``jit``/``vmap``/``grad``, a leaf that is
 not an array, a store that cannot be read, an entry that does not deserialise or
 does not match) falls back to calling the function as usual, so the store can
-make a call faster but never change its result.
+make a call faster but never change its result.  A program that jax.export
+cannot take (one with host callbacks: equinox's checks under
+``EQX_ON_ERROR=raise``) gets an entry that says so, so that later processes trace
+it once, as without a store, not twice.
 """
 
 import contextlib
@@ -42,6 +45,8 @@ _PREFIX = "export-"
 _store = None  # an object with get(key) -> bytes | None and put(key, bytes)
 _loaded: dict[str, object] = {}  # key -> the jitted call of a loaded program
 _keys: dict[tuple, str] = {}  # what a key was made of -> the key
+_UNEXPORTABLE = object()  # in _loaded: a program jax.export cannot take
+_UNEXPORTABLE_ENTRY = b"frisbee_jax: not exportable\n"  # its entry in the store
 _fingerprint: str | None = None
 
 
@@ -132,7 +137,8 @@ def call(name: str, fn, args: tuple, static, out_treedef):
         run = _load(key, leaves, out_treedef.num_leaves)
     if run is None:
         run = _export(key, fn, treedef, leaves, out_treedef)
-    if run is None:
+    if run is None or run is _UNEXPORTABLE:
+        _loaded[key] = _UNEXPORTABLE
         return fn(*args)
     _loaded[key] = run
     return jax.tree.unflatten(out_treedef, run(*leaves))
@@ -145,6 +151,8 @@ def _load(key: str, leaves, n_out: int):
         data = _store.get(key)
         if data is None:
             return None
+        if data == _UNEXPORTABLE_ENTRY:
+            return _UNEXPORTABLE
         return _callable(jax.export.deserialize(bytearray(data)), leaves, n_out)
     except Exception:  # unreadable, or not a program of this JAX: trace it again
         return None
@@ -167,10 +175,14 @@ def _export(key: str, fn, treedef, leaves, out_treedef):
         specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
         exported = jax.export.export(jax.jit(flat))(*specs)
         data = bytes(exported.serialize())
-    except Exception:  # a program jax.export cannot take (a host callback, ...)
-        return None
+    except Exception:
+        # A program jax.export cannot take (a host callback: equinox's checks with
+        # EQX_ON_ERROR=raise, ...): remembered, so later processes trace it only once.
+        data, exported = _UNEXPORTABLE_ENTRY, None
     try:
         _store.put(key, data)
     except Exception:
         pass  # not kept: the program still runs
+    if exported is None:
+        return _UNEXPORTABLE
     return _callable(exported, leaves, out_treedef.num_leaves)

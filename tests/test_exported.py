@@ -133,3 +133,20 @@ def test_a_stored_sensitivity_equals_the_traced_one(store, monkeypatch):
     monkeypatch.undo()
     _exported.use_store(None)
     assert_tree_allclose(run(), first, rtol=1e-12, atol=1e-12)  # the usual path
+
+
+def test_a_program_that_cannot_be_exported_is_traced_once_a_process(store, monkeypatch):
+    first = _fly()
+    store.clear()
+    _exported._loaded.clear()
+
+    def refuse(*args, **kwargs):
+        raise ValueError("a host callback")  # what jax.export says of equinox's checks
+
+    monkeypatch.setattr(jax.export, "export", refuse)
+    assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)
+    ((key, entry),) = store.items()
+    assert entry == _exported._UNEXPORTABLE_ENTRY
+    _exported._loaded.clear()  # a new process: the entry says not to try
+    monkeypatch.setattr(_exported, "_export", _no_trace)
+    assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)
