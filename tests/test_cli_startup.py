@@ -22,7 +22,7 @@ import pytest
 
 import frisbee_jax as fj
 import frisbee_jax.cli as cli
-from frisbee_jax.cli import _cache, _names
+from frisbee_jax.cli import _cache, _names, _parser
 from frisbee_jax.sensitivity import OUTCOME_ALIASES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -196,6 +196,11 @@ def test_cache_directory_from_the_environment(tmp_path):
     assert _cache.cache_root(mine | {"FRISBEE_NO_CACHE": "1"}) is None
     version = _cache.version_dir(tmp_path).name
     assert version == f"{fj.__version__}-jax{jax.__version__}"
+    # ... as 'frisbee --help' tells the user.
+    text = " ".join(_parser(commands=()).format_help().split())
+    for part in ("$FRISBEE_CACHE_DIR", "$XDG_CACHE_HOME/frisbee_jax", "~/.cache/frisbee_jax",
+                 "FRISBEE_NO_CACHE=1"):  # fmt: skip
+        assert part in text, part
 
 
 def test_unusable_cache_directory_warns_once_and_runs_without(tmp_path, capsys, monkeypatch):

@@ -61,6 +61,13 @@ def __getattr__(name: str):
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
+CACHE_HELP = """\
+The compiled and traced solves are cached on disk, so that a command runs faster the
+second time: in $FRISBEE_CACHE_DIR if set, else $XDG_CACHE_HOME/frisbee_jax, else
+~/.cache/frisbee_jax (one subdirectory per frisbee_jax and JAX version; every entry is
+checked, and a damaged one is made again).  FRISBEE_NO_CACHE=1 turns the cache off."""
+
+
 def _parser(commands=None) -> Parser:
     """The parser, with the full parsers of ``commands`` (default: all; their modules
     imported) and a placeholder with the one-line help for every other command."""
@@ -72,6 +79,7 @@ def _parser(commands=None) -> Parser:
             "frisbee_jax: a differentiable Frisbee flight simulator (Hubbard & Hummel, "
             "'Simulation of Frisbee Flight').  Run 'frisbee COMMAND --help' for details."
         ),
+        epilog=CACHE_HELP,
         formatter_class=Formatter,
         allow_abbrev=False,
     )
