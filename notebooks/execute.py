@@ -7,8 +7,10 @@ Usage (from the repository root)::
 
 Each notebook runs top to bottom in a fresh kernel of this Python (the project's
 virtual environment), in a temporary working directory (files a notebook writes
-do not land in the repository), with ``MPLBACKEND=Agg``.  The executed notebook
-replaces the file atomically, stamped with the SHA-256 of its code cells
+do not land in the repository), with ``MPLBACKEND=Agg``, and at its full budgets:
+``FRISBEE_NOTEBOOK_QUICK``, which gives the small budgets the test suite runs them
+with, is removed from the environment.  The executed notebook replaces the file
+atomically, stamped with the SHA-256 of its code cells
 (``metadata["frisbee_jax"]["code_sha256"]``): ``tests/test_notebooks.py`` checks
 that every committed notebook is executed, error-free and stamped for the code it
 holds, so a cell edited without re-running the notebook fails the suite.
@@ -29,6 +31,7 @@ from nbclient import NotebookClient
 NOTEBOOKS = Path(__file__).resolve().parent
 CELL_TIMEOUT_S = 600
 KERNEL_NAME = "python3"
+QUICK_VARIABLE = "FRISBEE_NOTEBOOK_QUICK"  # "1": small budgets (tests/test_notebooks.py)
 
 
 def code_sha256(nb) -> str:
@@ -56,6 +59,7 @@ def execute(path: Path, timeout: int = CELL_TIMEOUT_S) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         os.environ["JUPYTER_PATH"] = str(kernel_path(Path(tmp) / "jupyter"))
         os.environ["MPLBACKEND"] = "Agg"
+        os.environ.pop(QUICK_VARIABLE, None)  # the committed outputs are the full budgets'
         work = Path(tmp) / "work"
         work.mkdir()
         start = time.perf_counter()

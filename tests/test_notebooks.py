@@ -5,7 +5,10 @@ The kernel is the Python running the tests (the project's virtual environment):
 a ``python3`` kernelspec pointing at ``sys.executable`` is written to a temporary
 directory that is put first on ``JUPYTER_PATH``, so neither a user-level nor a
 system kernelspec of another Python can be picked up.  Each notebook runs in a
-temporary working directory with ``MPLBACKEND=Agg``.
+temporary working directory with ``MPLBACKEND=Agg`` and ``FRISBEE_NOTEBOOK_QUICK=1``:
+its budgets (throws in a sweep, design steps, flights in a fit) are small, and its
+checks of numbers that only the full budgets give are skipped.  What is left of its
+time is mostly tracing and compiling the solves.
 """
 
 import importlib.util
@@ -66,6 +69,7 @@ def test_notebook_committed_executed(path):
 def test_notebook_runs(path, kernel_dir, tmp_path, monkeypatch):
     monkeypatch.setenv("JUPYTER_PATH", str(kernel_dir))
     monkeypatch.setenv("MPLBACKEND", "Agg")
+    monkeypatch.setenv(EXECUTE.QUICK_VARIABLE, "1")  # small budgets (the kernel inherits it)
     monkeypatch.chdir(tmp_path)
     nb = nbformat.read(path, as_version=4)
     client = NotebookClient(
