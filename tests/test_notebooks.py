@@ -5,10 +5,11 @@ The kernel is the Python running the tests (the project's virtual environment):
 a ``python3`` kernelspec pointing at ``sys.executable`` is written to a temporary
 directory that is put first on ``JUPYTER_PATH``, so neither a user-level nor a
 system kernelspec of another Python can be picked up.  Each notebook runs in a
-temporary working directory with ``MPLBACKEND=Agg`` and ``FRISBEE_NOTEBOOK_QUICK=1``:
-its budgets (throws in a sweep, design steps, flights in a fit) are small, and its
-checks of numbers that only the full budgets give are skipped.  What is left of its
-time is mostly tracing and compiling the solves.
+temporary working directory with ``MPLBACKEND=Agg`` and ``FRISBEE_NOTEBOOK_QUICK=1``,
+which gives the notebooks small budgets (the throws of a sweep, the starts and steps
+of a design) and skips their checks of numbers that only the full budgets give
+(cheaper checks stand in).  Most of a run is tracing and compiling the solves, which
+no budget shortens.
 """
 
 import importlib.util
@@ -64,7 +65,7 @@ def test_notebook_committed_executed(path):
     )
 
 
-@pytest.mark.slow  # 40-250 s each: a third of the suite (-m "not slow" skips them)
+@pytest.mark.slow  # 25-110 s each from an empty compile cache, 15-60 s warm (-m "not slow" skips)
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
 def test_notebook_runs(path, kernel_dir, tmp_path, monkeypatch):
     monkeypatch.setenv("JUPYTER_PATH", str(kernel_dir))
