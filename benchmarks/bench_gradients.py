@@ -151,17 +151,22 @@ def part2():
         t["simulate warm"], _ = timed(simulate, env)
         t["design cold"], out = timed(design, env)
         t["design warm"], _ = timed(design, env)
+        # The same warm design without pruning (D21): every start to the end, as before.
+        t["design warm, all starts"], out_all = timed([*design, "--prune-every", "0"], env)
         t["simulate warm again"], _ = timed(simulate, env)
     for name, seconds in t.items():
         print(f"   {name:20s} {seconds:7.2f} s")
-    stopped = [line for line in out.splitlines() if line.startswith(("range", "stopped"))]
-    print("   design: " + " | ".join(stopped))
+    for label, text in (("design", out), ("all starts", out_all)):
+        lines = [line for line in text.splitlines() if line.startswith(("range", "stopped"))]
+        print(f"   {label}: " + " | ".join(lines))
     warm_sim = statistics.mean([t["simulate warm"], t["simulate warm again"]])
     cold = t["design cold"] / t["simulate cold"]
     warm = t["design warm"] / warm_sim
     for what, ratio, limit in (("cold", cold, 4), ("warm", warm, 3)):
         verdict = "met" if ratio <= limit else "NOT met"
         print(f"   design {what} / simulate {what}: {ratio:.2f}x ({verdict}, <= {limit}x)")
+    all_starts = t["design warm, all starts"] / warm_sim
+    print(f"   design warm, all starts / simulate warm: {all_starts:.2f}x")
     print(f"   load average after: {load()}", flush=True)
 
 

@@ -14,11 +14,15 @@ vmapped), each start minimising ``objective.loss``.  A start
 whose flight fails (did not land, hit a solver limit, or produced a non-finite
 loss or gradient) is frozen at its last valid point and marked: the point that
 failed is never reported; the best landed point it reached before may be.
+Every ``prune_every`` steps the worse half of the live starts is dropped, down to
+``prune_to`` starts (successive halving): a dropped start keeps its best point but
+is no longer solved, so the steps get cheaper as the starts thin out.
 It stops when no start is improving any more (none lowered its best loss by more
 than ``tol`` relative over the last ``patience`` steps), when every start has
 failed, or after ``steps`` steps, and says which (``DesignResult.stopped``).  The
 result is re-simulated with :func:`~frisbee_jax.simulate` and checked against a
-random search with the same number of simulations inside the same bounds.
+random search with the same number of simulations (the flights the gradient
+descent solved) inside the same bounds.
 
 Compilation: the update step is compiled once per problem *structure* — the
 kind of objective and its options, the free and fixed field names, the solver
@@ -287,6 +291,8 @@ def design_throw(
     learning_rate: float = 0.1,
     tol: float = 1e-5,
     patience: int = 10,
+    prune_every: int | None = 10,
+    prune_to: int = 3,
     seed: int = 0,
     settings: SolveSettings | None = None,
     random_search: bool = True,
@@ -310,8 +316,16 @@ def design_throw(
         tol, patience: convergence test: stop once no live start has lowered its
             best loss by more than ``tol × |its best loss|`` over the last
             ``patience`` steps (default 1e-5 over 10 steps: e.g. under 0.4 mm on a
-            40 m range).  Every start counts, not only the best one, so that a start
-            still descending towards a better optimum is not cut off.
+            40 m range).  Every live start counts, not only the best one, so that a
+            start still descending towards a better optimum is not cut off.
+        prune_every, prune_to: every ``prune_every`` steps, drop the worse half of
+            the live starts, ranked by their best loss, but keep at least
+            ``prune_to`` (of ``n`` live starts the best ``max(ceil(n / 2), prune_to)``
+            stay).  A dropped start keeps its best point, is no longer solved and is
+            marked ``"pruned at step k"``.  ``prune_every=None`` keeps every start to
+            the end.  The defaults run 8 starts for 10 steps, then 4 for 10, then 3:
+            45 % of the flights of 8 starts for 100 steps, with the same designs on
+            the objectives measured (design/decisions.md D21).
         seed: random seed of the starts and of the random search.
         settings: the solver settings (default :data:`~frisbee_jax.settings.DESIGN`:
             rtol = atol = 1e-6, the objectives on a 0.05 s grid, a 4096-step budget,
@@ -319,9 +333,10 @@ def design_throw(
             taken: ``"forward"`` (``jax.jacfwd``, one tangent per free field) or
             ``"reverse"`` (``jax.value_and_grad`` with diffrax's checkpointing).
         **overrides: fields of the settings to replace (``dt``, ``t_end``, ``rtol``, …).
-        random_search: also evaluate ``starts × steps taken`` random releases,
-            uniform in the same bounds, vmapped in chunks of ``starts`` with the same
-            solver settings (the program that also re-simulates the optimum).
+        random_search: also evaluate as many random releases as the gradient
+            descent solved flights (``starts × steps taken`` without pruning), uniform
+            in the same bounds, in chunks of ``starts`` with the same solver settings
+            (the program that also re-simulates the optimum).
         progress: ``False`` (the default) for silence, ``True`` for a progress bar on
             stderr (steps done, the objective's best value, the time left of the step
             budget), or a callable ``progress(step, best_loss)`` called after each step.
@@ -341,9 +356,14 @@ def design_throw(
     _check_design(free, fixed, bounds)
     if not (isinstance(tol, int | float) and math.isfinite(tol) and tol >= 0):
         raise ValueError(f"tol must be a finite number >= 0, got {tol!r}")
-    for name, n in (("starts", starts), ("steps", steps), ("patience", patience)):
+    counts = (("starts", starts), ("steps", steps), ("patience", patience), ("prune_to", prune_to))
+    for name, n in counts:
         if not (isinstance(n, int | np.integer) and n >= 1):
             raise ValueError(f"{name} must be a positive integer, got {n!r}")
+    if not (
+        prune_every is None or (isinstance(prune_every, int | np.integer) and prune_every >= 1)
+    ):
+        raise ValueError(f"prune_every must be a positive integer or None, got {prune_every!r}")
     dtype = jnp.result_type(float)
     settings, _ = resolve_settings(settings, DESIGN, **overrides)
     if settings.dt is None:
@@ -376,7 +396,7 @@ def design_throw(
     history, recent = [], []
     stopped = f"step budget: {steps} steps"
     show = _Progress(progress, steps, objective)
-    n_taken = 0
+    n_taken = flights = 0
     try:
         for i in range(steps):
             lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
@@ -384,20 +404,25 @@ def design_throw(
                 z, opt_state, best_loss, best_z, alive, lr, model
             )
             n_taken = i + 1
-            ok_np, status_np = np.asarray(ok), np.asarray(status)
+            ok_np, status_np = np.array(ok), np.asarray(status)
             for k in range(starts):
                 if frozen_status[k] is None and not ok_np[k]:
                     code = int(status_np[k])
                     why = "non-finite loss or gradient" if code == LANDED else None
                     frozen_status[k] = why or outcome_status_label(code)
-            alive = jnp.asarray(ok_np)
+            flights += int(np.sum(np.asarray(alive)))
             bl = np.asarray(best_loss)
-            best = float(np.min(bl)) if np.any(np.isfinite(bl)) else float("inf")
-            history.append(best)
-            show(i + 1, best)
             if not ok_np.any():
+                history.append(_best(bl))
+                show(i + 1, history[-1])
                 stopped = f"every start failed (step {n_taken})"
                 break
+            if prune_every and n_taken % prune_every == 0:
+                for k in _pruned(bl, ok_np, prune_to):
+                    ok_np[k], frozen_status[k] = False, f"pruned at step {n_taken}"
+            alive = jnp.asarray(ok_np)
+            history.append(_best(bl))
+            show(i + 1, history[-1])
             recent.append(bl.copy())
             if len(recent) > patience:
                 old = recent.pop(0)
@@ -417,7 +442,7 @@ def design_throw(
     valid = np.isfinite(bl)
     rs = None
     if random_search:
-        rs = _random_search(evaluate, model, free, fixed, bounds, starts * n_taken, seed, starts)
+        rs = _random_search(evaluate, model, free, fixed, bounds, flights, seed, starts)
     if rs is not None:  # the random search's best as a Module (its Throw was checked)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -438,16 +463,16 @@ def design_throw(
     throw = _make_throw(best_z[k], free, fixed, model.lo, model.hi)
     # The optimum re-simulated by the evaluation program (the same solve as
     # simulate with these settings, vmapped: no compilation of its own).
-    _, _, trajs = evaluate(jnp.broadcast_to(best_z[k], best_z.shape), model)
+    losses, values, trajs = evaluate(jnp.broadcast_to(best_z[k], best_z.shape), model)
     traj = jax.tree.map(lambda x: x[0], trajs)
-    y0 = throw.to_state().to_array()
+    y0, outcome = _release_outcomes(throw, traj)
     report = objective.report(traj, y0)
     return DesignResult(
-        value=np.asarray(float(objective.value(traj, y0))),
-        loss=np.asarray(float(objective.loss(traj, y0))),
+        value=np.asarray(float(values[0])),
+        loss=np.asarray(float(losses[0])),
         throw=throw,
         state0=State.from_array(y0),
-        outcome=flight_outcomes(traj, y0),
+        outcome=outcome,
         report={name: np.asarray(float(v)) for name, v in report.items()},
         history=np.asarray(history, float),
         start_losses=np.array(
@@ -461,6 +486,28 @@ def design_throw(
         stopped=stopped,
         seconds=time.perf_counter() - start_time,
     )
+
+
+@eqx.filter_jit
+def _release_outcomes(throw, trajectory):
+    """The 12-state of ``throw`` and the outcomes of its ``trajectory``, as one program
+    (op by op they were about 60 small compilations: 2-3 s of a warm design)."""
+    y0 = throw.to_state().to_array()
+    return y0, flight_outcomes(trajectory, y0)
+
+
+def _best(best_loss) -> float:
+    """The lowest of the starts' best losses (inf when none is finite)."""
+    finite = np.isfinite(best_loss)
+    return float(np.min(best_loss[finite])) if finite.any() else math.inf
+
+
+def _pruned(best_loss, alive, prune_to: int) -> list[int]:
+    """The starts that a pruning round drops: of the ``n`` live starts with a finite
+    best loss, all but the best ``max(ceil(n / 2), prune_to)`` (ties by start index)."""
+    live = np.flatnonzero(alive & np.isfinite(best_loss))
+    ranked = live[np.argsort(best_loss[live], kind="stable")]
+    return [int(k) for k in ranked[max((len(ranked) + 1) // 2, prune_to) :]]
 
 
 def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk):
@@ -573,8 +620,18 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     # release against a fast, spinning one).  Measured on 8 default starts: 2.5-3x
     # faster a step, and half the compilation time (design/decisions.md D15c).
     # The optimiser's update, which is cheap and the same for every start, is vmapped.
+    # A start that is no longer alive (failed or pruned) is not solved at all: under
+    # lax.cond its flight costs nothing, so pruning starts makes the steps cheaper.
+    def skipped(zi, model):
+        zero = jnp.zeros((), zi.dtype)
+        return (zero, jnp.asarray(int(LANDED), jnp.result_type(int))), jnp.zeros_like(zi)
+
+    def value_and_grad_if(zi_alive, model):
+        zi, alive_i = zi_alive
+        return jax.lax.cond(alive_i, value_and_grad, skipped, zi, model)
+
     def step(z, opt_state, best_loss, best_z, alive, lr, model):
-        (loss, status), grad = jax.lax.map(lambda zi: value_and_grad(zi, model), z)
+        (loss, status), grad = jax.lax.map(lambda za: value_and_grad_if(za, model), (z, alive))
         return jax.vmap(update, in_axes=(0, 0, 0, 0, 0, None, 0, 0, 0))(
             z, opt_state, best_loss, best_z, alive, lr, loss, status, grad
         )

@@ -174,8 +174,11 @@ class Target(Objective):
         return miss
 
     def report(self, trajectory, y0):
-        o = flight_outcomes(trajectory, y0)
-        return {"miss_distance": float(jnp.hypot(o.x_land - self.x, o.y_land - self.y))}
+        # The landing point is the final state's (x, y) (flight_outcomes' x_land,
+        # y_land), read concretely: no solve-sized program just for a diagnostic.
+        final = np.asarray(trajectory.y_final)
+        miss = np.hypot(final[IX] - float(self.x), final[IY] - float(self.y))
+        return {"miss_distance": float(miss)}
 
 
 @final

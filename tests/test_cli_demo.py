@@ -32,7 +32,10 @@ def test_demo_designs_a_throw_and_writes_plots_csvs_and_table(tmp_path, capsys):
     assert (throw["speed"], throw["spin"], throw["heading"]) == (20.0, -80.0, 0.0)
     assert design["value"] == pytest.approx(design["outcome"]["range"], rel=1e-12)
     rs = design["random_search_best"]
-    assert rs["n"] == 4 * len(design["history"])
+    # As many random throws as the descent solved flights: 4 starts for 10 steps, then
+    # 3 (the default pruning, D21), to the end of the 40.
+    assert design["start_status"].count("pruned at step 10") == 1
+    assert rs["n"] == 4 * 10 + 3 * (len(design["history"]) - 10) == 130
     row = re.search(r"^range\s+(\S+) m \(gradient descent: 4 starts", out, re.M)
     assert row and float(row[1]) == pytest.approx(design["value"], rel=1e-5)
     row = re.search(rf"^random\s+(\S+) m \(best of {rs['n']} random throws", out, re.M)

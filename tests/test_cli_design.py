@@ -199,7 +199,7 @@ def test_no_valid_start_writes_the_json_and_exits_1(tmp_path, capsys, monkeypatc
     assert objective == fj.Curve(direction="right", min_range=20.0)
     assert kw["free"] == ("launch_angle", "heading", "nose", "roll", "height")
     assert kw["fixed"] == {"speed": 20.0, "spin": -80.0} and kw["bounds"] == {}
-    assert (kw["starts"], kw["steps"], kw["seed"]) == (2, 3, 7)
+    assert (kw["starts"], kw["steps"], kw["seed"], kw["prune_every"]) == (2, 3, 7, 10)
     assert (kw["dt"], kw["t_end"], kw["rtol"], kw["atol"]) == (0.05, 20.0, 1e-6, 1e-6)
     captured = capsys.readouterr()
     failure = "frisbee: design failed: no start produced a valid flight"
@@ -211,3 +211,18 @@ def test_no_valid_start_writes_the_json_and_exits_1(tmp_path, capsys, monkeypatc
     assert png.read_bytes()[:8] == PNG_SIGNATURE
     assert re.search(r"^status\s+no start produced a valid flight; starts: 0 ok, 2 not_landed",
                      captured.out, re.M)  # fmt: skip
+
+
+def test_prune_every_zero_keeps_every_start(tmp_path, monkeypatch):
+    seen = []
+
+    def stop(objective, coefficients, disc, environment, **kw):
+        seen.append(kw["prune_every"])
+        raise ValueError("stand-in: stop here")
+
+    monkeypatch.setattr(cli_design, "design_throw", stop)
+    js = tmp_path / "d.json"
+    assert main(["design", "range", "--prune-every", "0", "--json", str(js)]) == 2
+    assert seen == [None] and not js.exists()
+    assert main(["design", "range", "--prune-every", "-1", "--json", str(js)]) == 2
+    assert seen == [None]

@@ -17,8 +17,10 @@ G = 9.7935
 # Drag-free: the disc is a projectile, so the range-optimal launch angle from a
 # height h is atan(v / sqrt(v^2 + 2 g h)) and the best range (v/g) sqrt(v^2 + 2 g h).
 SETTINGS = dict(dt=0.05, t_end=2.0, rtol=1e-10, atol=1e-10, starts=4, steps=150, seed=0)
-# The accuracy tests stop only once the best stops changing at all.
-FULL_BUDGET = dict(tol=0.0)
+# The accuracy tests stop only once the best stops changing at all, with every start
+# kept (a pruned design stops at the first 10-step plateau of its 3 last starts: here
+# 8e-7 m short of the optimum, below the 1e-9 the tests ask for).
+FULL_BUDGET = dict(tol=0.0, prune_every=None)
 
 
 def _design(speed, **kw):
@@ -28,6 +30,12 @@ def _design(speed, **kw):
                "spin": -60.0},
         progress=False, **{**SETTINGS, **kw},
     )  # fmt: skip
+
+
+def _flights(result):
+    """The flights a design solved, from its starts' status (no failed start)."""
+    steps = {"ok": result.steps}
+    return sum(steps.get(s) or int(s.removeprefix("pruned at step ")) for s in result.start_status)
 
 
 @pytest.mark.slow
@@ -52,7 +60,7 @@ def test_finds_the_drag_free_optimum_and_respects_the_setup():
     assert result.history[-1] == pytest.approx(result.loss, rel=1e-9)
     # Gradient descent matches or beats a random search of the same budget.
     rs = result.random_search_best
-    assert rs.n == 4 * result.steps and result.loss <= rs.loss + 1e-9
+    assert rs.n == _flights(result) and result.loss <= rs.loss + 1e-9
     # The designed throw re-simulated through simulate reproduces the outcome.
     throw = result.throw
     traj = fj.simulate(throw.to_state(), fj.Coefficients.zero(), t_end=2.0, dt=0.05,
@@ -93,6 +101,36 @@ def test_stops_once_no_start_improves():
     assert 0 <= gained <= 1e-5 * abs(result.history[-1])
     assert result.value == pytest.approx(range_star, rel=1e-4)
     assert _design(v, steps=5).stopped == "step budget: 5 steps"
+
+
+def test_pruning_drops_the_worse_half_and_keeps_the_survivor_exact():
+    # 4 starts, a round every 3 steps down to 1: 2 dropped at step 3, 1 at step 6.
+    pruned = _design(10.0, steps=8, prune_every=3, prune_to=1, tol=0.0)
+    full = _design(10.0, steps=8, prune_every=None, tol=0.0)
+    status = pruned.start_status
+    assert sorted(status) == ["ok", "pruned at step 3", "pruned at step 3", "pruned at step 6"]
+    # A dropped start keeps its best of the step it was dropped at, which is worse than
+    # the best of every start kept then (a best loss never rises).
+    losses = pruned.start_losses
+    at3 = [k for k, s in enumerate(status) if s == "pruned at step 3"]
+    later = [k for k, s in enumerate(status) if s != "pruned at step 3"]
+    assert min(losses[at3]) >= max(losses[later])
+    # Without pruning the dropped starts go on descending; the kept one runs exactly
+    # as it does without pruning.
+    k = status.index("ok")
+    assert np.all(full.start_losses <= losses)
+    assert losses[k] == full.start_losses[k] and pruned.loss == losses[k] == min(losses)
+    # The random search has as many flights as the descent solved: 4*3 + 2*3 + 1*2.
+    assert pruned.random_search_best.n == _flights(pruned) == 20
+    assert full.random_search_best.n == 4 * 8 and full.start_status == ("ok",) * 4
+    # The default keeps 3 of 4 at the first round (ceil(4 / 2) = 2 < 3), then all 3.
+    kept = _design(10.0, steps=8, prune_every=3, tol=0.0)
+    assert sorted(kept.start_status) == ["ok", "ok", "ok", "pruned at step 3"]
+    assert kept.random_search_best.n == 4 * 3 + 3 * 5
+    with pytest.raises(ValueError, match="prune_every must be a positive integer or None"):
+        _design(10.0, steps=2, prune_every=0)
+    with pytest.raises(ValueError, match="prune_to must be a positive integer"):
+        _design(10.0, steps=2, prune_to=0)
 
 
 def test_bad_design_setups():

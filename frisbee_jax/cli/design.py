@@ -30,6 +30,7 @@ from ._common import (
     positive_float,
     positive_int,
     print_written,
+    seed_int,
     show_progress,
     throw_fields,
     wrap,
@@ -47,7 +48,8 @@ T_END = DESIGN["t_end"]  # [s]
 DEFAULT_MAX_STEPS = DESIGN["max_steps"]  # the reverse pass checkpoints this budget
 DEFAULT_STARTS = 8
 DEFAULT_STEPS = 100
-DEFAULT_TOL = DESIGN["rtol"]  # looser than simulate's: every step is a reverse solve
+DEFAULT_PRUNE_EVERY = 10  # successive halving of the starts (design/decisions.md D21)
+DEFAULT_TOL = DESIGN["rtol"]  # looser than simulate's: every step is a derivative solve
 DEFAULT_DT = DESIGN["dt"]  # [s]
 
 # Which objective options each objective requires and accepts.
@@ -60,7 +62,7 @@ _BOUNDS_TEXT = ", ".join(f"{k} {lo:g}:{hi:g}" for k, (lo, hi) in DEFAULT_BOUNDS.
 DESCRIPTION = f"""\
 Design a release by gradient descent through the solver: several random starts at once
 (Adam on the free Throw fields, each kept inside its bounds by a smooth sigmoid map),
-each step a reverse-mode derivative of the whole flight to the exact landing.  The best
+each step a forward-mode derivative of the whole flight to the exact landing.  The best
 start is re-simulated and compared with a random search of the same number of flights
 in the same bounds.
 
@@ -94,8 +96,10 @@ Design variables (Throw fields; see 'frisbee simulate --help' for their meaning)
 {ENVIRONMENT_HELP}
 Budget: --starts N starts (default {DEFAULT_STARTS}) of at most --steps N steps (default
 {DEFAULT_STEPS}; it stops earlier once no start improves), --seed S for the starts and the
-random search.  The first step compiles the reverse-mode solve: about a minute on two
-cores.
+random search.  Every --prune-every K steps (default {DEFAULT_PRUNE_EVERY}; 0: never) the
+worse half of the starts is dropped and no longer solved, down to 3 starts, so a design
+solves about half the flights of all its starts to the end.  The first step compiles the
+forward-mode solve: about a minute on two cores; a later run takes it from the cache.
 
 Outputs (written atomically):
   --json PATH           {{"objective", "value", "loss", "throw": {{field: value}},
@@ -175,6 +179,11 @@ def add(subparsers) -> None:
     budget.add_argument(
         "--steps", type=positive_int, default=DEFAULT_STEPS, metavar="N",
         help=f"most optimiser steps (default {DEFAULT_STEPS})",
+    )  # fmt: skip
+    budget.add_argument(
+        "--prune-every", type=seed_int, default=DEFAULT_PRUNE_EVERY, metavar="K",
+        help=f"drop the worse half of the starts every K steps, down to 3 (default "
+        f"{DEFAULT_PRUNE_EVERY}; 0: keep them all)",
     )  # fmt: skip
     budget.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (0)")
     add_t_end_option(budget, default=T_END, help=f"latest landing time [s] (default {T_END:g})")
@@ -288,7 +297,7 @@ def run(args) -> int:
         result = design_throw(
             objective, model.coefficients, model.disc, env, free=free, fixed=fixed,
             bounds=bounds, starts=args.starts, steps=args.steps, seed=args.seed, dt=args.dt,
-            progress=show_progress(args), **solver,
+            prune_every=args.prune_every or None, progress=show_progress(args), **solver,
         )  # fmt: skip
     ok = result.throw is not None
 
