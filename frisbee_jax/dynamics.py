@@ -63,6 +63,19 @@ __all__ = [
 N_INTERNAL = 14
 """Number of components of the internal state."""
 
+# Named positions in an internal state (``z[..., Z_HEIGHT]``, ``z[..., Z_VELOCITY]``), as
+# ``state.py`` names those of the 12-state, for the code that works on raw arrays
+# (traced solves: plain static indices, free); the order of the module docstring.
+Z_X, Z_Y, Z_HEIGHT, Z_VX, Z_VY, Z_VZ = range(6)  # r = (x, y, z) and v, both in N
+Z_PSI = 13  # ψ, the body's rotation angle about e3 relative to E [rad]
+Z_POSITION = slice(Z_X, Z_HEIGHT + 1)  # r in N [m]
+Z_VELOCITY = slice(Z_VX, Z_VZ + 1)  # v in N [m/s]
+Z_QUATERNION = slice(6, 10)  # q of the no-twist frame E, scalar first [-]
+Z_OMEGA = slice(10, 13)  # ω in E [rad/s]
+Z_XY = slice(Z_X, Z_Y + 1)  # (x, y): the point on the ground below the disc [m]
+Z_VXY = slice(Z_VX, Z_VY + 1)  # (v_x, v_y): the horizontal velocity in N [m/s]
+Z_HEIGHT_VELOCITY = slice(Z_HEIGHT, Z_VZ + 1)  # (z, v_x, v_y, v_z): what the outcomes track
+
 # Where |cos θ| (of the reported Euler set) is taken as zero [-]: there φ and γ
 # turn about the same axis and the reported split between them is a convention.
 _TINY_COS2 = 1e-24
@@ -131,7 +144,7 @@ def vector_field(t: Float[Array, ""], z: Float[Array, "14"], model: Model) -> Fl
         ``z'`` in the units of ``z`` per second.
     """
     c, disc, env = model.coefficients, model.disc, model.environment
-    r, v, q, omega = z[0:3], z[3:6], z[6:10], z[10:13]
+    r, v, q, omega = z[Z_POSITION], z[Z_VELOCITY], z[Z_QUATERNION], z[Z_OMEGA]
     R = rotation(q)
     v_air = R.T @ (v - env.wind(r, t))
     magnus = gamma_dot(R, omega) if c.magnus_rate == "gamma_dot" else omega[2]
@@ -199,7 +212,7 @@ def to_paper(z: Float[Array, "14"], branch=1.0) -> Float[Array, "12"]:
     the rule is then φ = 0 and φ' = 0, and γ, γ' carry the rotation; every output
     stays finite.
     """
-    R = rotation(z[6:10])
+    R = rotation(z[Z_QUATERNION])
     b3 = R[:, 2]
     c2 = b3[1] * b3[1] + b3[2] * b3[2]
     ok = c2 > _TINY_COS2
@@ -210,15 +223,15 @@ def to_paper(z: Float[Array, "14"], branch=1.0) -> Float[Array, "12"]:
     e1 = R[:, 0]
     delta = _safe_atan2(T[:, 1] @ e1, T[:, 0] @ e1)
     cd, sd = jnp.cos(delta), jnp.sin(delta)
-    o1, o2, o3 = z[10], z[11], z[12]
+    o1, o2, o3 = z[Z_OMEGA]
     omega_b1, omega_b2 = cd * o1 - sd * o2, sd * o1 + cd * o2
     phi_dot = jnp.where(ok, omega_b1 / jnp.where(ok, cos_theta, 1.0), 0.0)
-    uvw = T.T @ z[3:6]
+    uvw = T.T @ z[Z_VELOCITY]
     return jnp.concatenate(
         [
-            z[0:3],
+            z[Z_POSITION],
             uvw,
-            jnp.stack([phi, theta, z[13] + delta, phi_dot, omega_b2, o3 - phi_dot * b3[0]]),
+            jnp.stack([phi, theta, z[Z_PSI] + delta, phi_dot, omega_b2, o3 - phi_dot * b3[0]]),
         ]
     )
 

@@ -35,7 +35,7 @@ import jax.numpy as jnp
 import numpy as np
 from diffrax._term import WrapTerm  # private: to step exactly as diffeqsolve does
 
-from .dynamics import N_INTERNAL, vector_field
+from .dynamics import N_INTERNAL, Z_HEIGHT, Z_VX, Z_VXY, Z_VY, Z_VZ, Z_XY, vector_field
 from .outcomes import OUTCOME_NAMES, Outcomes, heading_turn, hermite_max, release_outcomes
 from .settings import SolveSettings
 from .simulation import Status, prepare
@@ -115,7 +115,7 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         tnext = jnp.minimum(tnext, t1)
         solver_state = solver.init(term, zero, tnext, z0, model)
         steps = jnp.zeros((), jnp.int32)
-        return invalid, _Lane(zero, z0, tnext, ctrl, solver_state, steps, z0[2], zero, model)
+        return invalid, _Lane(zero, z0, tnext, ctrl, solver_state, steps, z0[Z_HEIGHT], zero, model)
 
     invalid, fresh = jax.vmap(init_one, in_axes=(0, axes))(y0s, (coefficients, disc, environment))
 
@@ -133,9 +133,9 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         tnext_new = jnp.where(
             tnext_new > t1_floor, jnp.where(keep, t1, t_new + 0.5 * (t1 - t_new)), tnext_new
         )
-        landed = keep & (jnp.sign(z1[2]) != jnp.sign(z[2]))
-        apex = hermite_max(t, tnext, z[2], z1[2], z[5], z1[5])
-        turn = heading_turn(z[3], z[4], z1[3], z1[4])
+        landed = keep & (jnp.sign(z1[Z_HEIGHT]) != jnp.sign(z[Z_HEIGHT]))
+        apex = hermite_max(t, tnext, z[Z_HEIGHT], z1[Z_HEIGHT], z[Z_VZ], z1[Z_VZ])
+        turn = heading_turn(z[Z_VX], z[Z_VY], z1[Z_VX], z1[Z_VY])
         keep_tree = lambda a, b: jax.tree.map(lambda u, v: jnp.where(keep, u, v), a, b)  # noqa: E731
         new = eqx.tree_at(
             lambda ln: (ln.t, ln.z, ln.tnext, ln.controller_state, ln.solver_state, ln.steps,
@@ -164,14 +164,16 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         interp = solver.interpolation_cls(t0=t, t1=tnext, **dense_info)
 
         def newton(_, tau):
-            height, slope = jax.jvp(lambda s: interp.evaluate(s)[2], (tau,), (jnp.ones_like(tau),))
+            height, slope = jax.jvp(
+                lambda s: interp.evaluate(s)[Z_HEIGHT], (tau,), (jnp.ones_like(tau),)
+            )
             return jnp.clip(tau - height / jnp.where(slope != 0, slope, 1.0), t, tnext)
 
-        secant = t + (tnext - t) * z[2] / jnp.where(landed, z[2] - z1[2], 1.0)
+        secant = t + (tnext - t) * z[Z_HEIGHT] / jnp.where(landed, z[Z_HEIGHT] - z1[Z_HEIGHT], 1.0)
         t_land = jax.lax.fori_loop(0, _NEWTON_ITERATIONS, newton, jnp.where(landed, secant, tnext))
         z_land = interp.evaluate(t_land)
-        apex = hermite_max(t, t_land, z[2], z_land[2], z[5], z_land[5])
-        turn = heading_turn(z[3], z[4], z_land[3], z_land[4])
+        apex = hermite_max(t, t_land, z[Z_HEIGHT], z_land[Z_HEIGHT], z[Z_VZ], z_land[Z_VZ])
+        turn = heading_turn(z[Z_VX], z[Z_VY], z_land[Z_VX], z_land[Z_VY])
         landing = eqx.tree_at(
             lambda ln: (ln.t, ln.z, ln.z_max, ln.turn),
             new,
@@ -241,10 +243,10 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
 
     status = jnp.where(invalid, Status.INVALID_INPUT, out["status"])
     o = jax.vmap(release_outcomes)(
-        out["z"][:, :2],
+        out["z"][:, Z_XY],
         out["t"],
-        fresh.z[:, :2],
-        fresh.z[:, 3:5],
+        fresh.z[:, Z_XY],
+        fresh.z[:, Z_VXY],
         out["z_max"],
         out["turn"],
         status,

@@ -33,6 +33,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
 from ._checks import Inputs, check_inputs
+from .dynamics import Z_HEIGHT_VELOCITY, Z_VXY, Z_XY
 from .frames import T_NB
 from .parameters import Disc, Environment
 from .settings import ACCURATE
@@ -225,7 +226,7 @@ def release_outcomes(xy_final, t_final, xy0, v0_xy, max_height, heading_change, 
 
 def _summary(t, z, model):
     """What the exact outcomes need of each step end: height and N velocity."""
-    return z[2:6]
+    return z[Z_HEIGHT_VELOCITY]
 
 
 @eqx.filter_jit
@@ -241,14 +242,15 @@ def _solve_outcomes(y0, coefficients, disc, environment, t_end, settings, root_t
     # replaced by the final row, giving zero-length intervals.
     valid = jnp.isfinite(sol.ts[0]) & (sol.ts[0] <= t_final)
     ts = jnp.concatenate([jnp.zeros((1,), t_final.dtype), jnp.where(valid, sol.ts[0], t_final)])
-    ss = jnp.concatenate([z0[None, 2:6], jnp.where(valid[:, None], sol.ys[0], z_final[2:6])])
+    ss = jnp.where(valid[:, None], sol.ys[0], z_final[Z_HEIGHT_VELOCITY])
+    ss = jnp.concatenate([z0[None, Z_HEIGHT_VELOCITY], ss])
     ts = jnp.concatenate([ts, t_final[None]])
-    ss = jnp.concatenate([ss, z_final[None, 2:6]])
+    ss = jnp.concatenate([ss, z_final[None, Z_HEIGHT_VELOCITY]])
     z, vx, vy, vz = ss[:, 0], ss[:, 1], ss[:, 2], ss[:, 3]
     seg_max = jax.vmap(_hermite_max)(ts[:-1], ts[1:], z[:-1], z[1:], vz[:-1], vz[1:])
     turns = heading_turn(vx[:-1], vy[:-1], vx[1:], vy[1:])
     return release_outcomes(
-        z_final[:2], t_final, z0[:2], z0[3:5], jnp.max(seg_max), jnp.sum(turns), status
+        z_final[Z_XY], t_final, z0[Z_XY], z0[Z_VXY], jnp.max(seg_max), jnp.sum(turns), status
     )
 
 

@@ -28,7 +28,7 @@ from jaxtyping import Array, ArrayLike, Bool, Float, Int
 from . import _exported
 from ._checks import Inputs, check_inputs, check_output_times, invalid_input_mask
 from .aerodynamics import Coefficients
-from .dynamics import Model, to_internal, to_paper, vector_field
+from .dynamics import Z_HEIGHT, Model, to_internal, to_paper, vector_field
 from .parameters import Disc, Environment
 from .settings import ACCURATE, SolveSettings
 from .state import ITHETA, IU, IZ, STATE_NAMES, State
@@ -189,7 +189,7 @@ def _event_value(x):
 
 
 def _ground(t, y, args, **kwargs):
-    return _event_value(y[2])  # y: the internal state; y[2] is the height z
+    return _event_value(y[Z_HEIGHT])  # y: the internal state
 
 
 def prepare(y0, coefficients, disc, environment, t_end, ground):

@@ -394,3 +394,18 @@ def test_internal_field_needs_no_euler_angles():
     )
     drift = abs(float(sol.ys[0, 6:10] @ sol.ys[0, 6:10]) - 1.0)
     assert drift < 1e-10, drift
+
+
+def test_named_internal_positions():
+    """The named positions of the internal state (dynamics.Z_*) are the order of the
+    module docstring and of to_internal: r, v in N, q, ω, ψ, 14 in all."""
+    from frisbee_jax import dynamics as d
+
+    parts = (d.Z_POSITION, d.Z_VELOCITY, d.Z_QUATERNION, d.Z_OMEGA, slice(d.Z_PSI, d.Z_PSI + 1))
+    assert [i for s in parts for i in range(d.N_INTERNAL)[s]] == list(range(d.N_INTERNAL))
+    y = BFFL8.state0.to_array()
+    z = np.asarray(d.to_internal(y))
+    assert z[d.Z_HEIGHT] == y[2] and np.array_equal(z[d.Z_XY], y[:2])
+    assert np.array_equal(z[d.Z_VXY], z[[d.Z_VX, d.Z_VY]])
+    assert np.array_equal(z[d.Z_HEIGHT_VELOCITY], z[[d.Z_HEIGHT, d.Z_VX, d.Z_VY, d.Z_VZ]])
+    assert z[d.Z_PSI] == y[8]  # ψ = γ at release
