@@ -29,6 +29,7 @@ import textwrap
 from pathlib import Path
 
 from ._checks import Inputs, check_inputs
+from ._text import SUMMARY_WIDTH, fill
 from .aerodynamics import (
     ALL_COEFFICIENT_NAMES,
     COEFFICIENT_NAMES,
@@ -37,7 +38,7 @@ from .aerodynamics import (
     Coefficients,
 )
 from .parameters import Disc
-from .presets import paper_flight
+from .presets import COEFFICIENT_SETS, paper_flight
 from .tables import RATE_NAMES, RollTable, TableCoefficients
 
 __all__ = [
@@ -51,6 +52,10 @@ __all__ = [
     "load_disc",
     "disc_from_dict",
     "disc_to_json",
+    "ModelChoice",
+    "UnknownModel",
+    "choose_model",
+    "load_disc_spec",
 ]
 
 DEFAULT_DISC = "ultrastar"
@@ -717,3 +722,114 @@ def disc_to_json(preset: DiscPreset) -> dict:
         ]
     out["rates"] = rates
     return out
+
+
+# ---------------------------------------------------------------------------
+# A model named by a disc or coefficients spec (the command line's --disc and
+# --coefficients)
+
+
+class UnknownModel(ValueError):
+    """A disc or coefficients spec that names neither a preset nor a file
+    (:func:`choose_model`); ``option`` says which of the two (``"disc"`` or
+    ``"coefficients"``)."""
+
+    def __init__(self, option: str, message: str):
+        super().__init__(message)
+        self.option = option
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelChoice:
+    """The model that :func:`choose_model` resolves.
+
+    Attributes:
+        coefficients: the aerodynamic model.
+        disc: mass properties and size.
+        label: what was chosen, for a header line (``disc ultrastar``,
+            ``coefficients table1 (bffl8 row)``, ``disc from PATH``).
+        lines: the summary lines that describe the disc (its source and notes).
+    """
+
+    coefficients: Coefficients | TableCoefficients
+    disc: Disc
+    label: str
+    lines: tuple[str, ...] = ()
+
+
+def _split_disc_spec(spec: str) -> tuple[str, str | None]:
+    """``PATH.json:NAME`` -> (PATH.json, NAME); anything else -> (spec, None)."""
+    head, sep, name = spec.rpartition(":")
+    if sep and head.lower().endswith(".json") and name and not Path(spec).exists():
+        return head, name
+    return spec, None
+
+
+def _is_file_spec(spec: str) -> bool:
+    """Whether a spec that names no preset means a file (``PATH.json``, or
+    ``PATH.json:NAME`` for one disc of a ``frisbee discs --json`` file)."""
+    path = Path(_split_disc_spec(spec)[0])
+    return path.exists() or path.suffix.lower() == ".json"
+
+
+def load_disc_spec(spec: str) -> DiscPreset:
+    """The disc of a disc-file spec: ``PATH.json``, or ``PATH.json:NAME`` for the
+    disc ``NAME`` of a file of several (:func:`load_disc`).
+
+    Raises:
+        ValueError: one line naming the problem.
+    """
+    path, name = _split_disc_spec(spec)
+    return load_disc(Path(path), name)
+
+
+def _source_line(preset: DiscPreset, width: int) -> str:
+    return fill("disc         ", f"{preset.name}: {preset.source}", width=width)
+
+
+def choose_model(
+    disc: str | None = None,
+    coefficients: str | None = None,
+    flight: str = "bffl8",
+    flight_mode: bool = False,
+    width: int = SUMMARY_WIDTH,
+) -> ModelChoice:
+    """The coefficients and disc of a disc spec or a coefficients spec (at most one).
+
+    ``disc``: a preset of :data:`DISC_PRESETS` or a disc file (:func:`load_disc_spec`);
+    ``coefficients``: a paper set (``table1``, ``reconstructed``: the row of
+    ``flight``) or a coefficients file, with the Table 2 disc.  With neither: Table 1
+    when ``flight_mode`` (a paper flight), else :data:`DEFAULT_DISC`.  ``width``: of
+    the summary lines.
+
+    Raises:
+        UnknownModel: a spec that is neither a preset nor a file.
+        ValueError: a file that cannot be read (one line naming the problem).
+    """
+    if disc is None and (coefficients is not None or flight_mode):
+        spec = coefficients or "table1"
+        if spec in COEFFICIENT_SETS:
+            c = paper_flight(flight).coefficients(spec)
+            return ModelChoice(c, Disc(), f"coefficients {spec} ({flight} row)")
+        if not _is_file_spec(spec):
+            raise UnknownModel(
+                "coefficients",
+                f"{spec!r} is neither {' nor '.join(COEFFICIENT_SETS)} nor an existing JSON file",
+            )
+        return ModelChoice(load_coefficients(Path(spec)), Disc(), f"coefficients from {spec}")
+    spec = DEFAULT_DISC if disc is None else disc
+    if spec in DISC_PRESETS:
+        preset = disc_preset(spec)
+        lines = [_source_line(preset, width)]
+        if preset.notes:
+            lines.append(fill("disc notes   ", preset.notes, width=width))
+        return ModelChoice(preset.coefficients, preset.disc, f"disc {spec}", tuple(lines))
+    if not _is_file_spec(spec):
+        raise UnknownModel(
+            "disc",
+            f"unknown disc {spec!r}; expected one of {', '.join(DISC_PRESETS)} or a JSON disc file",
+        )
+    preset = load_disc_spec(spec)
+    return ModelChoice(
+        preset.coefficients, preset.disc, f"disc from {spec}", (_source_line(preset, width),)
+    )

@@ -79,7 +79,7 @@ from .settings import ACCURATE, SolveSettings
 from .simulation import resolve_settings, simulate
 from .state import STATE_NAMES, State
 
-__all__ = ["FitResult", "fit"]
+__all__ = ["FitResult", "fit", "perturbed"]
 
 # Typical magnitudes [SI] below which a coefficient's scale is not taken from its
 # start value (a start of 0 must still give a usable scale).
@@ -717,3 +717,14 @@ def fit(
             flush=True,
         )
     return result
+
+
+def perturbed(coefficients, free, fraction: float):
+    """``coefficients`` with the ``free`` ones times 1 + ``fraction``, 1 − ``fraction``,
+    1 + ``fraction``, … in turn (a start off the true values, for a fit of synthetic
+    data); ``coefficients`` itself when ``fraction`` is 0."""
+    changes = {
+        name: float(getattr(coefficients, name)) * (1 + fraction * (-1) ** i)
+        for i, name in enumerate(free)
+    }
+    return dataclasses.replace(coefficients, **changes) if fraction else coefficients

@@ -47,6 +47,7 @@ public objects of :mod:`frisbee_jax`.
 
 import contextlib
 import csv
+import dataclasses
 import json
 import math
 import os
@@ -87,6 +88,9 @@ __all__ = [
     "synth_record_path",
     "read_synth_record",
     "same_synth_setup",
+    "synth_record",
+    "synth_record_model",
+    "synth_record_environment",
 ]
 
 CSV_HEADER: tuple[str, ...] = ("t", *STATE_NAMES)
@@ -549,3 +553,66 @@ def same_synth_setup(a: dict, b: dict) -> bool:
     return {k: a["model"][k] for k in keys} == {k: b["model"][k] for k in keys} and (
         a["environment"] == b["environment"]
     )
+
+
+def synth_record(
+    csv: str | os.PathLike, *, disc: str | None, coefficients: str | None, flight: str,
+    flight_mode: bool, model, environment, wind, release_label: str, state0, markers,
+    sampling: dict, solver: dict,
+) -> dict:  # fmt: skip
+    """The synth record of the flight CSV ``csv`` (:func:`read_synth_record` reads it):
+    the model as the specs that chose it (``disc``, ``coefficients``, ``flight``,
+    ``flight_mode``; a spec that names an existing file also as its absolute path),
+    its label and values (``model``: a :class:`~frisbee_jax.discs.ModelChoice`), so
+    that a fit rebuilds the same model and can check that the values still agree;
+    the environment (``wind``: its :class:`~frisbee_jax._wind_spec.WindSpec` or
+    None), the release, the markers, the ``sampling`` and the ``solver`` settings."""
+    files = {}
+    for option, spec in (("disc", disc), ("coefficients", coefficients)):
+        if spec is not None and Path(spec).exists():
+            files[option] = str(Path(spec).resolve())
+    return {
+        "format": SYNTH_RECORD_FORMAT,
+        "version": SYNTH_RECORD_VERSION,
+        "data": Path(csv).name,
+        "model": {
+            "disc": disc, "coefficients": coefficients, "flight": flight,
+            "flight_mode": flight_mode, "files": files, "label": model.label,
+            "values": model.coefficients.as_dict(),
+        },
+        "environment": {
+            "air_density": float(environment.air_density), "gravity": float(environment.gravity),
+            "wind": None if wind is None else dataclasses.asdict(wind),
+        },
+        "release": {
+            "label": release_label,
+            "state0": dict(zip(STATE_NAMES, map(float, state0), strict=True)),
+        },
+        "markers": [[float(v) for v in row] for row in markers],
+        "sampling": sampling,
+        "solver": solver,
+    }  # fmt: skip
+
+
+def synth_record_model(record: dict) -> tuple[str | None, str | None, str, bool]:
+    """The specs that chose a synth record's model: ``(disc, coefficients, flight,
+    flight_mode)``, for :func:`frisbee_jax.discs.choose_model`; a recorded file is
+    looked for as given, then where it was when the record was written."""
+    model = record["model"]
+    specs = []
+    for option in ("disc", "coefficients"):
+        spec = model[option]
+        if spec is not None and not Path(spec).exists() and option in model.get("files", {}):
+            spec = model["files"][option]
+        specs.append(spec)
+    return specs[0], specs[1], model["flight"], bool(model["flight_mode"])
+
+
+def synth_record_environment(record: dict):
+    """The :class:`~frisbee_jax.Environment` of a synth record."""
+    from ._wind_spec import WindSpec
+    from .parameters import Environment
+
+    env = record["environment"]
+    wind = {} if env.get("wind") is None else {"wind": WindSpec(**env["wind"]).wind()}
+    return Environment(air_density=env["air_density"], gravity=env["gravity"], **wind)

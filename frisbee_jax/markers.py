@@ -107,6 +107,26 @@ class MarkerData:
         grid[index, self.marker] = self.xyz
         return unique, grid
 
+    def sampling_lines(
+        self, n_markers: int, n_times: int, rate: float, noise: float, seed: int, ground: bool
+    ) -> list[str]:
+        """The summary of synthetic data as ``frisbee synth`` prints it: the times kept
+        of the ``n_times`` sampled at ``rate`` [Hz] with ``n_markers`` markers, the
+        ``noise`` [m] and its ``seed``; a note when later times were left out (after
+        the landing, with the ``ground`` on, or after a failed solve)."""
+        n_kept = len(np.unique(self.times))
+        lines = [
+            f"samples      {n_kept} times at {rate:g} Hz x {n_markers} markers = "
+            f"{len(self)} rows; noise {noise:g} m (seed {seed})"
+        ]
+        if n_kept < n_times:
+            last = float(self.times.max()) if len(self) else math.nan
+            why = "landed" if ground else "the solve stopped"
+            lines.append(
+                f"note         {why}: {n_times - n_kept} later times left out (last {last:g} s)"
+            )
+        return lines
+
 
 def check_markers(markers) -> np.ndarray:
     """A marker layout as a float array of shape (n_markers, 3), n >= 1, finite

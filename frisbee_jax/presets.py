@@ -19,9 +19,16 @@ Nothing confirms it beyond the fit; use ``table1`` when you mean the paper as pr
 import dataclasses
 
 from .aerodynamics import Coefficients
-from .state import State
+from .state import STATE_NAMES, State
 
-__all__ = ["FLIGHTS", "COEFFICIENT_SETS", "PaperFlight", "paper_flight"]
+__all__ = [
+    "FLIGHTS",
+    "COEFFICIENT_SETS",
+    "PaperFlight",
+    "paper_flight",
+    "SECTION4",
+    "section4_lines",
+]
 
 FLIGHTS: tuple[str, ...] = ("fssh3", "bffl8")
 """The paper's two flights."""
@@ -94,3 +101,89 @@ def paper_flight(name: str) -> PaperFlight:
         table1=Coefficients(*_TABLE1[name], spin_scale="none"),
         reconstructed=Coefficients(*_reconstructed(name), spin_scale="sqrt(d/g)"),
     )
+
+
+SECTION4 = {
+    "fssh3": {"x_travel": 1.62, "drop": 1.04, "spin_change": -0.10},
+    "bffl8": {
+        "x_travel": 6.71,
+        "drop": 0.84,
+        "spin0": -37.1,
+        "spin1": -35.4,
+        "phi": 0.29,
+        "theta": -0.21,
+    },
+}
+"""The numbers of the paper's section 4 for each flight (a key missing where the paper
+gives none): x travel and drop [m], the spin γ' at the start and the end [rad/s] or
+its relative change, φ and θ at the end [rad]."""
+
+
+def section4_flights(n_times: int = 101) -> dict:
+    """Each of the paper's flights with each coefficient set as section 4 flies them
+    (the ground off, for the flight's duration), on ``n_times`` output times from 0 to
+    the end (so that the flights of one set share one compiled solve):
+    ``{(flight, set): (y0, trajectory)}``, the input of :func:`section4_lines`."""
+    import numpy as np
+
+    from .simulation import output_times, simulate  # here: simulation is heavier
+
+    results = {}
+    for which in COEFFICIENT_SETS:
+        for name in FLIGHTS:
+            flight = paper_flight(name)
+            y0 = np.asarray(flight.state0.to_array(), float)
+            ts = output_times(flight.duration, flight.duration / (n_times - 1))
+            trajectory = simulate(
+                y0, flight.coefficients(which), t_end=flight.duration, ts=ts, ground=False
+            )
+            results[name, which] = (y0, trajectory)
+    return results
+
+
+def _fmt(x, spec: str = ".2f") -> str:
+    return "-" if x is None else format(x, spec)
+
+
+def section4_lines(results, note: str) -> list[str]:
+    """The table of ``frisbee demo``: for each flight, the paper's section-4 numbers
+    (:data:`SECTION4`), then those of each coefficient set, from ``results``:
+    ``{(flight, set): (y0, trajectory)}`` of every flight of :data:`FLIGHTS` and set of
+    :data:`COEFFICIENT_SETS` (a :class:`~frisbee_jax.Trajectory` flown from the
+    12-state ``y0``); ``note``, the caveat of the reconstruction, ends it."""
+    head = (
+        f"{'flight':<7}{'coefficients':<16}{'status':<15}{'x travel':>9}{'drop':>7}"
+        f"{'spin gamma_dot':>18}{'change':>8}{'phi':>7}{'theta':>7}"
+    )
+    lines = [head, f"{'':<38}{'[m]':>9}{'[m]':>7}{'[rad/s]':>18}{'':>8}{'[rad]':>7}{'[rad]':>7}"]
+    for flight_name in FLIGHTS:
+        paper = SECTION4[flight_name]
+        s0, s1 = paper.get("spin0"), paper.get("spin1")
+        spin = f"{s0:.2f} -> {s1:.2f}" if s0 is not None else "-"
+        change = paper.get("spin_change")
+        if change is None and s0 is not None:
+            change = s1 / s0 - 1
+        prefix = "~" if "spin_change" in paper else ""
+        lines.append(
+            f"{flight_name:<7}{'paper (sec. 4)':<16}{'':<15}"
+            f"{_fmt(paper.get('x_travel')):>9}{_fmt(paper.get('drop')):>7}{spin:>18}"
+            f"{prefix + _fmt(change, '.1%'):>8}"
+            f"{_fmt(paper.get('phi')):>7}{_fmt(paper.get('theta')):>7}"
+        )
+        for which in COEFFICIENT_SETS:
+            y0, trajectory = results[flight_name, which]
+            y0 = dict(zip(STATE_NAMES, map(float, y0), strict=True))
+            y1 = dict(zip(STATE_NAMES, map(float, trajectory.y_final), strict=True))
+            spin = f"{y0['gamma_dot']:.2f} -> {y1['gamma_dot']:.2f}"
+            change = y1["gamma_dot"] / y0["gamma_dot"] - 1
+            label = which + ("*" if which == "reconstructed" else "")
+            lines.append(
+                f"{flight_name:<7}{label:<16}{trajectory.status_name:<15}"
+                f"{y1['x'] - y0['x']:>9.2f}{y0['z'] - y1['z']:>7.2f}{spin:>18}"
+                f"{change:>8.1%}{y1['phi']:>7.2f}{y1['theta']:>7.2f}"
+            )
+    lines.append(
+        "x travel = x(end) - x(0); drop = z(0) - z(end); change = gamma_dot(end)/gamma_dot(0) - 1."
+    )
+    lines.append("* " + note)
+    return lines

@@ -33,6 +33,7 @@ Each throw carries its own status: ``landed``, ``not_landed`` (still in the air 
 throw that did not land are never mixed in silently: use :attr:`SweepResult.landed`.
 """
 
+import dataclasses
 import functools
 import math
 import time
@@ -49,10 +50,14 @@ from .engine import fly_block
 from .outcomes import OUTCOME_NAMES, Outcomes, outcome_status_label
 from .parameters import Disc, Environment
 from .settings import THROUGHPUT, SolveSettings
-from .simulation import LANDED, resolve_settings
+from .simulation import LANDED, Status, resolve_settings
 from .state import State
 
-__all__ = ["sweep", "SweepResult", "SweepChunk"]
+__all__ = ["sweep", "SweepResult", "SweepChunk", "fingerprint", "TABLE_OUTPUTS"]
+
+TABLE_OUTPUTS = (*OUTCOME_NAMES, "status")
+"""The last columns of a table of a sweep's throws (``frisbee sweep --csv``), after the
+inputs: every outcome, then the status label."""
 
 _UNBATCHED_NDIM = {State: 0, Disc: 0, Environment: 0}
 
@@ -137,6 +142,26 @@ class SweepResult(eqx.Module):
         at = ", ".join(f"{k} {v[best]:.6g}" for k, v in inputs.items())
         text = f"{getattr(self.outcomes, of)[best]:.6g} {UNITS.get(of, '')} at row {best + 1}: {at}"
         return [status, fill(f"best {of:<8}", text, indent=13, width=width)]
+
+    def after_rows(self, rows) -> "SweepResult":
+        """This result with the throws of ``rows`` before it: the cells (strings) of
+        the rows that an interrupted run left in its table, whose last columns are
+        :data:`TABLE_OUTPUTS` (a resumed sweep's summary and figure cover every
+        throw); their ``n_steps`` are 0."""
+        n_out = len(OUTCOME_NAMES)
+        labels = [row[-1] for row in rows] + self.labels
+        outcomes = {
+            name: np.concatenate([
+                np.array([float(row[j - n_out - 1]) for row in rows]), getattr(self.outcomes, name)
+            ])
+            for j, name in enumerate(OUTCOME_NAMES)
+        }  # fmt: skip
+        status = np.array([Status.from_label(label) for label in labels], dtype=np.int32)
+        return dataclasses.replace(
+            self,
+            outcomes=Outcomes(**outcomes, status=status),
+            n_steps=np.concatenate([np.zeros(len(rows), np.int32), self.n_steps]),
+        )
 
     def as_json(self) -> dict:
         """A JSON-ready summary: ``{"outcomes": {name: [value, ...]}, "status": [label,
@@ -251,6 +276,38 @@ class SweepChunk(eqx.Module):
     def labels(self) -> list[str]:
         """``"landed"``, ``"not_landed"`` or the failure reason, per throw."""
         return [outcome_status_label(s) for s in self.status]
+
+    def rows(self, inputs) -> list[tuple]:
+        """The chunk's rows of a table of the batch's throws: each throw's row of
+        ``inputs`` (the batch's input columns, one row per throw), then its
+        :data:`TABLE_OUTPUTS`."""
+        outputs = np.column_stack([getattr(self.outcomes, name) for name in OUTCOME_NAMES])
+        return [
+            (*inputs[self.start + i].tolist(), *outputs[i].tolist(), label)
+            for i, label in enumerate(self.labels)
+        ]
+
+
+def fingerprint(header, inputs, coefficients, disc, environment, settings, chunk_size: int,
+                n_devices: int, lanes: int) -> dict[str, str]:  # fmt: skip
+    """What must be equal for a resumed sweep to write the table of an uninterrupted
+    one, as ``{what: digest}`` (:class:`~frisbee_jax._resumable.ChunkedTable`): the
+    table's ``header`` and ``inputs`` (its input columns), the model, the solver
+    ``settings`` (a tuple of numbers), the chunking and the versions."""
+    from . import __version__
+    from ._resumable import digest
+
+    def tree(x):
+        leaves, treedef = jax.tree.flatten(x)
+        return (str(treedef), *(np.asarray(v, dtype=float) for v in leaves))
+
+    return {
+        "inputs (throws)": digest(tuple(header), np.asarray(inputs, dtype=float)),
+        "model (disc, coefficients, environment)": digest(*tree((coefficients, disc, environment))),
+        "solver settings": digest(*settings),
+        "chunk size or device count": digest(chunk_size, n_devices, lanes),
+        "version": digest(__version__, jax.__version__),
+    }
 
 
 def sweep(

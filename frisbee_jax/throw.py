@@ -29,6 +29,7 @@ horizontal right and e_u = e_r × e_v: the disc axis is
 """
 
 import dataclasses
+import math
 import warnings
 
 import equinox as eqx
@@ -173,6 +174,24 @@ class Throw(eqx.Module):
             spin=spin, height=state.z, x=state.x, y=state.y, phi_dot=state.phi_dot,
             theta_dot=state.theta_dot, spin_angle=state.gamma,
         )  # fmt: skip
+
+    @classmethod
+    def grid(cls, varied: dict, fixed: dict | None = None) -> tuple["Throw", dict]:
+        """Every combination of the values of the ``varied`` fields (``{field: 1-D
+        values}``) in C order (the first field varies slowest), with the ``fixed``
+        fields (``{field: value}``) the same in every throw and the other fields at
+        their defaults: a batched Throw, and its columns ``{field: NumPy array of one
+        value per throw}``, the varied fields then the fixed ones.
+
+        Raises:
+            ValueError: a value that the Throw rejects.
+        """
+        fixed = dict(fixed or {})
+        n = math.prod(len(values) for values in varied.values())
+        mesh = np.meshgrid(*varied.values(), indexing="ij")
+        columns = {name: m.ravel() for name, m in zip(varied, mesh, strict=True)}
+        throws = cls(**{k: jnp.asarray(v) for k, v in columns.items()}, **fixed)
+        return throws, columns | {name: np.full(n, value) for name, value in fixed.items()}
 
     def as_dict(self) -> dict[str, float]:
         """The fields as ``{name: float}`` (concrete values only)."""

@@ -23,6 +23,7 @@ import pytest
 import frisbee_jax as fj
 import frisbee_jax.cli as cli
 from frisbee_jax.cli import _cache, _names, _parser
+from frisbee_jax.outcomes import OUTCOME_NAMES
 from frisbee_jax.sensitivity import OUTCOME_ALIASES
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -118,6 +119,7 @@ def test_parser_names_are_the_librarys():
         "BFFL8_TABLE1": {n: float(getattr(bffl8, n)) for n in fj.aerodynamics.COEFFICIENT_NAMES},
         "STATE_NAMES": fj.state.STATE_NAMES,
         "FLIGHT_COLUMNS": fj.io.FLIGHT_COLUMNS,
+        "OUTCOME_NAMES": OUTCOME_NAMES,
         "OUTCOME_ALIASES": OUTCOME_ALIASES,
         "THROW_FIELDS": fj.throw.THROW_FIELDS,
         "THROW_DEFAULTS": {name: throw[name] for name in fj.throw.THROW_FIELDS},

@@ -189,3 +189,34 @@ def test_summary_lines_of_a_linear_and_a_table_disc():
     assert any(ln.startswith("  tables        C_L C_D C_M at 26 angles, -90...90 deg")
                for ln in table)  # fmt: skip
     assert any(ln.startswith("  rates         C_Rr ") for ln in table)
+
+
+def test_choose_model_of_a_disc_or_coefficients_spec(tmp_path):
+    """choose_model: a preset, a paper set (the row of the flight), a file, and the
+    defaults (Table 1 for a paper flight, else the default disc); a spec that names
+    nothing is an UnknownModel naming the option."""
+    from frisbee_jax.discs import UnknownModel, choose_model, disc_to_json
+
+    default = choose_model()
+    assert default.label == "disc ultrastar" and default.lines[0].startswith("disc         ")
+    assert default.coefficients.as_dict() == fj.disc_preset("ultrastar").coefficients.as_dict()
+    paper = choose_model(flight="fssh3", flight_mode=True)
+    assert paper.label == "coefficients table1 (fssh3 row)" and paper.lines == ()
+    assert paper.coefficients.as_dict() == fj.paper_flight("fssh3").table1.as_dict()
+    rec = choose_model(coefficients="reconstructed")
+    assert rec.label == "coefficients reconstructed (bffl8 row)"
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps(PAPER8))
+    assert choose_model(coefficients=str(path)).label == f"coefficients from {path}"
+    assert choose_model(disc=str(path)).label == f"disc from {path}"
+    both = tmp_path / "all.json"
+    both.write_text(json.dumps({"u": disc_to_json(fj.disc_preset("ultrastar"))}))
+    assert choose_model(disc=f"{both}:u").lines[0].startswith("disc         ultrastar: ")
+    with pytest.raises(UnknownModel, match="'frisbee' is neither table1 nor reconstructed") as e:
+        choose_model(coefficients="frisbee")
+    assert e.value.option == "coefficients"
+    with pytest.raises(UnknownModel, match="unknown disc 'frisbee'; expected one of") as e:
+        choose_model(disc="frisbee")
+    assert e.value.option == "disc"
+    with pytest.raises(ValueError, match="has no disc 'v'"):
+        choose_model(disc=f"{both}:v")

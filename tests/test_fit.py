@@ -276,3 +276,15 @@ def test_summary_lines_tabulate_the_estimates_the_residuals_and_the_status():
     assert lines[8].startswith("warning      non-identifiable direction (relative singular")
     assert lines[8].endswith("C_la +1.00")
     assert result.summary_lines(start, ["a", "b"])[0].split()[-1] == "error"  # no truth
+
+
+def test_perturbed_start():
+    """fit.perturbed: the free coefficients times 1 + f, 1 - f, ... in turn; f = 0 is
+    the coefficients themselves."""
+    from frisbee_jax.fit import perturbed
+
+    start = perturbed(TRUTH, ("C_lo", "C_do", "C_Ma"), 0.2)
+    for name, factor in (("C_lo", 1.2), ("C_do", 0.8), ("C_Ma", 1.2)):
+        assert float(getattr(start, name)) == pytest.approx(float(getattr(TRUTH, name)) * factor)
+    assert float(start.C_la) == float(TRUTH.C_la) and start.spin_scale == TRUTH.spin_scale
+    assert perturbed(TRUTH, ("C_lo",), 0.0) is TRUTH

@@ -262,3 +262,42 @@ def test_synth_record_beside_a_flight_csv(tmp_path):
         with pytest.raises(ValueError, match=re.escape(message)) as e:
             read_synth_record(csv)
         assert "\n" not in str(e.value) and str(path) in str(e.value)
+
+
+def test_synth_record_is_built_and_read_back(tmp_path):
+    """synth_record (what 'frisbee synth' writes) and the model specs and environment
+    that 'frisbee fit' rebuilds from it; a recorded file is found where it was."""
+    from frisbee_jax._wind_spec import WindSpec
+    from frisbee_jax.discs import choose_model
+    from frisbee_jax.io import (
+        read_synth_record,
+        synth_record,
+        synth_record_environment,
+        synth_record_model,
+        synth_record_path,
+    )
+
+    path = tmp_path / "c.json"
+    path.write_text(json.dumps(fj.discs.coefficients_to_json(fj.paper_flight("bffl8").table1)))
+    model = choose_model(coefficients=str(path))
+    env = fj.Environment(air_density=1.1, wind=WindSpec(2.0, 90.0).wind())
+    record = synth_record(
+        tmp_path / "s.csv", disc=None, coefficients=str(path), flight="bffl8", flight_mode=False,
+        model=model, environment=env, wind=WindSpec(2.0, 90.0), release_label="flight bffl8",
+        state0=np.arange(12.0), markers=np.eye(3), sampling={"rate": 120.0}, solver={"rtol": 1e-8},
+    )  # fmt: skip
+    assert record["data"] == "s.csv" and record["model"]["files"] == {"coefficients": str(path)}
+    assert record["model"]["label"] == f"coefficients from {path}"
+    assert record["model"]["values"] == model.coefficients.as_dict()
+    assert record["environment"]["wind"] == {"speed": 2.0, "direction_deg": 90.0,
+                                             "ref_height": None, "roughness": None}  # fmt: skip
+    assert record["release"]["state0"]["gamma_dot"] == 11.0
+    assert record["markers"] == [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    synth_record_path(tmp_path / "s.csv").write_text(json.dumps(record))
+    assert read_synth_record(tmp_path / "s.csv") == record
+    assert synth_record_model(record) == (None, str(path), "bffl8", False)
+    moved = {**record, "model": {**record["model"], "coefficients": "gone.json"}}
+    assert synth_record_model(moved)[1] == str(path)  # the file where it was
+    rebuilt = synth_record_environment(record)
+    assert float(rebuilt.air_density) == 1.1 and isinstance(rebuilt.wind, fj.ConstantWind)
+    assert float(rebuilt.wind.speed) == 2.0

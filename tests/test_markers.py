@@ -126,3 +126,20 @@ def test_synthesize_refuses_a_record_cut_short_by_the_solver():
     f = fj.paper_flight("bffl8")
     with pytest.raises(ValueError, match="could not be simulated to the end of the record: max"):
         synthesize(f.state0, f.reconstructed, duration=DURATION, noise=0.0, max_steps=4)
+
+
+def test_sampling_lines_of_synthetic_data():
+    """MarkerData.sampling_lines: the samples kept, and a note when later times were
+    left out (landed with the ground on, or a solve that stopped)."""
+    from frisbee_jax.markers import MarkerData
+
+    data = MarkerData(np.repeat([0.0, 0.5], 3), np.tile([0, 1, 2], 2), np.zeros((6, 3)))
+    assert data.sampling_lines(3, 2, 2.0, 0.001, 7, True) == [
+        "samples      2 times at 2 Hz x 3 markers = 6 rows; noise 0.001 m (seed 7)"
+    ]
+    lines = data.sampling_lines(3, 5, 2.0, 0.0, 0, True)
+    assert lines[1] == "note         landed: 3 later times left out (last 0.5 s)"
+    empty = MarkerData(np.zeros(0), np.zeros(0), np.zeros((0, 3)))
+    assert empty.sampling_lines(3, 4, 1.0, 0.0, 0, False)[1] == (
+        "note         the solve stopped: 4 later times left out (last nan s)"
+    )

@@ -83,3 +83,45 @@ def test_unknown_presets_are_errors():
         fj.paper_flight("fssh3").coefficients("table2")
     with pytest.raises(ValueError, match="spin_scale must be one of"):
         fj.Coefficients(*([0.0] * 8), spin_scale="d/g")
+
+
+def test_section4_lines_of_the_demo():
+    """The demo's table (section4_lines): the paper's row and one row per coefficient
+    set of each flight, the legend and the note; built from (y0, trajectory) pairs."""
+    import types
+
+    from frisbee_jax.presets import COEFFICIENT_SETS, FLIGHTS, SECTION4, section4_lines
+
+    y0 = np.zeros(12)
+    y0[2], y0[11] = 1.0, -40.0
+    y1 = y0.copy()
+    y1[0], y1[2], y1[11] = 5.0, 0.25, -36.0
+    trajectory = types.SimpleNamespace(y_final=y1, status_name="reached_t_end")
+    results = {(f, w): (y0, trajectory) for f in FLIGHTS for w in COEFFICIENT_SETS}
+    lines = section4_lines(results, "a NOTE")
+    assert lines[0].split() == ["flight", "coefficients", "status", "x", "travel", "drop",
+                                "spin", "gamma_dot", "change", "phi", "theta"]  # fmt: skip
+    assert len(lines) == 2 + len(FLIGHTS) * (1 + len(COEFFICIENT_SETS)) + 2
+    assert lines[2].split() == ["fssh3", "paper", "(sec.", "4)", "1.62", "1.04", "-", "~-10.0%",
+                                "-", "-"]  # fmt: skip
+    assert "-37.10 -> -35.40" in lines[5] and SECTION4["bffl8"]["phi"] == 0.29
+    assert lines[4].split() == ["fssh3", "reconstructed*", "reached_t_end", "5.00", "0.75",
+                                "-40.00", "->", "-36.00", "-10.0%", "0.00", "0.00"]  # fmt: skip
+    assert lines[-1] == "* a NOTE" and lines[-2].startswith("x travel = x(end) - x(0)")
+
+
+def test_section4_flights():
+    """section4_flights: every flight with every set, on 101 output times over the
+    section-4 duration with the ground off (the final state that of a plain solve)."""
+    from frisbee_jax.presets import COEFFICIENT_SETS, FLIGHTS, section4_flights
+
+    results = section4_flights()
+    assert list(results) == [(f, w) for w in COEFFICIENT_SETS for f in FLIGHTS]
+    for (name, which), (y0, trajectory) in results.items():
+        flight = fj.paper_flight(name)
+        np.testing.assert_array_equal(y0, flight.state0.to_array())
+        assert trajectory.ts.shape == (101,) and float(trajectory.t_final) == flight.duration
+        assert trajectory.status_name == "reached_t_end"
+        ys, ts = _flight(name, which)  # the same flight on another grid
+        assert ts[-1] == flight.duration
+        np.testing.assert_allclose(trajectory.y_final, ys[-1], rtol=1e-6, atol=1e-6)

@@ -303,3 +303,38 @@ def test_summary_lines_count_the_statuses_and_name_the_best_throw():
         "status       0 landed, 5 not_landed, 0 failed",
         "best range   - (no throw landed)",
     ]
+
+
+def test_chunk_rows_result_after_kept_rows_and_fingerprint():
+    """The pieces of a resumable sweep table: a chunk's rows (inputs, outcomes,
+    status), a result with an interrupted run's rows before it, and the fingerprint
+    that a resumed run must match (one entry per thing that may differ)."""
+    from frisbee_jax.outcomes import OUTCOME_NAMES, Outcomes
+    from frisbee_jax.simulation import Status
+    from frisbee_jax.sweep import TABLE_OUTPUTS, SweepChunk, SweepResult, fingerprint
+
+    assert TABLE_OUTPUTS == (*OUTCOME_NAMES, "status")
+    values = {n: np.array([1.0, np.nan]) + i for i, n in enumerate(OUTCOME_NAMES)}
+    status = np.array([Status.LANDED, Status.REACHED_T_END], np.int32)
+    outcomes = Outcomes(**values, status=status)
+    chunk = SweepChunk(outcomes, np.array([5, 6]), start=1, lane_steps=0, padded_steps=0)
+    inputs = np.array([[10.0], [11.0], [12.0]])
+    rows = chunk.rows(inputs)
+    assert rows[0] == (11.0, *[1.0 + i for i in range(len(OUTCOME_NAMES))], "landed")
+    assert rows[1][0] == 12.0 and rows[1][-1] == "not_landed" and np.isnan(rows[1][1])
+    result = SweepResult(outcomes, np.array([5, 6]), fj.SolveSettings(), 1.0, 1, 2, 1, 0.1)
+    kept = [[repr(v) for v in row[:-1]] + [row[-1]] for row in rows[:1]]
+    both = result.after_rows(kept)
+    assert len(both) == 3 and both.labels == ["landed", "landed", "not_landed"]
+    assert both.n_steps.tolist() == [0, 5, 6] and both.status.dtype == np.int32
+    assert both.outcomes.range.tolist()[:2] == [1.0 + OUTCOME_NAMES.index("range")] * 2
+    c, disc, env = fj.disc_preset("ultrastar").coefficients, fj.Disc(), fj.Environment()
+    args = (("a",), inputs, c, disc, env, (20.0, 1e-6, 1e-6, 100), 64, 1, 8)
+    prints = fingerprint(*args)
+    assert list(prints) == ["inputs (throws)", "model (disc, coefficients, environment)",
+                            "solver settings", "chunk size or device count", "version"]  # fmt: skip
+    assert fingerprint(*args) == prints
+    other = fingerprint(*args[:4], fj.Environment(gravity=9.81), *args[5:])
+    assert [k for k in prints if prints[k] != other[k]] == [
+        "model (disc, coefficients, environment)"
+    ]

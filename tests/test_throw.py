@@ -116,3 +116,18 @@ def test_summary_line_shows_the_main_fields_and_the_others_off_their_defaults():
     assert narrow.endswith("y 2 m, spin_angle 0.5 rad")
     rows = narrow.splitlines()
     assert all(len(r) <= 40 for r in rows) and all(r.startswith(" " * 13) for r in rows[1:])
+
+
+def test_grid_of_throws():
+    """Throw.grid: every combination in C order (the first field slowest), the fixed
+    fields in every throw, the columns the varied then the fixed fields."""
+    varied = {"speed": np.array([10.0, 12.0]), "roll": np.array([0, 1, 2.0])}
+    throws, columns = fj.Throw.grid(varied, {"spin": -50.0})
+    assert list(columns) == ["speed", "roll", "spin"]
+    assert columns["speed"].tolist() == [10.0] * 3 + [12.0] * 3
+    assert columns["roll"].tolist() == [0.0, 1.0, 2.0] * 2
+    assert columns["spin"].tolist() == [-50.0] * 6
+    assert throws.speed.shape == (6,) and float(throws.spin) == -50.0
+    np.testing.assert_array_equal(throws.roll, columns["roll"])
+    with pytest.raises(ValueError):
+        fj.Throw.grid({"speed": np.array([-1.0])})

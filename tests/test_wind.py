@@ -111,3 +111,31 @@ def test_nonfinite_wind_is_an_error():
     env = fj.Environment(wind=fj.ConstantWind(np.nan, 0.0))
     with pytest.raises(ValueError, match=r"wind\.speed = nan is not finite"):
         fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, environment=env)
+
+
+def test_wind_spec_parses_and_describes_the_command_line_form():
+    """The jax-free --wind spec: constant or log profile, its one-line errors, its
+    description and its components relative to a release heading."""
+    from frisbee_jax._wind_spec import WindSpec, parse_wind_spec
+
+    assert parse_wind_spec("3, 90") == WindSpec(3.0, 90.0)
+    log = parse_wind_spec("4,180,log:10,0.03")
+    assert log == WindSpec(4.0, 180.0, 10.0, 0.03)
+    assert isinstance(log.wind(), fj.LogWind) and isinstance(WindSpec(1, 0).wind(), fj.ConstantWind)
+    assert WindSpec(3, 90).describe() == "constant 3 m/s towards 90 deg from +x"
+    assert log.describe() == "log profile 4 m/s at 10 m (roughness 0.03 m) towards 180 deg from +x"
+    assert WindSpec(2, 0).relative(0.0, 0.1) == "; tailwind 2.00 m/s, crosswind 0.00 m/s"
+    assert log.relative(0.0, 0.1) == "; headwind 4.00 m/s, crosswind 0.00 m/s at 10 m"
+    assert WindSpec(2, 90).relative(0.0, 0.1).endswith("crosswind from the right 2.00 m/s")
+    assert WindSpec(0, 0).relative(0.0, 0.1) == WindSpec(2, 0).relative(0.0, 1.6) == ""
+    bad = {
+        "3": "expected SPEED,DIRECTION_DEG or",
+        "x,0": "speed: 'x' is not a number",
+        "1,inf": "direction: 'inf' is not a finite number",
+        "-1,0": "speed must be >= 0, got '-1'",
+        "1,0,log:10,0": "roughness must be positive, got '0'",
+        "1,0,log:0.01,0.03": "reference height 0.01 m must exceed the roughness 0.03 m",
+    }
+    for text, message in bad.items():
+        with pytest.raises(ValueError, match=message):
+            parse_wind_spec(text)

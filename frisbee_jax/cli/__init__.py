@@ -38,7 +38,8 @@ from ._common import (
 __all__ = ["main"]
 
 # Each command (its module's name) and its one-line help in 'frisbee --help', in
-# the listed order.  The help is the module's own (tests/test_cli_startup.py checks).
+# the listed order; each command's parser takes its help from here
+# (_common.command_parser).
 _COMMAND_HELP = {
     "simulate": "simulate one throw",
     "demo": "a designed maximal-range throw; the paper's flights vs section 4",

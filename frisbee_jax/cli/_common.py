@@ -6,8 +6,7 @@ solver option groups.  Their resolution into public objects is in
 
 import argparse
 import contextlib
-import dataclasses
-import math
+import functools
 import os
 import re
 from pathlib import Path
@@ -15,6 +14,7 @@ from pathlib import Path
 from .._defaults import ACCURATE  # the solver defaults, as plain numbers
 from .._text import SUMMARY_WIDTH as SUMMARY_WIDTH  # the printed summary's line width
 from .._text import UNITS, fill
+from .._wind_spec import finite_number, named_number, parse_wind_spec
 
 # Literal copies of the library's names: building the parsers imports no JAX.  The
 # library itself (and JAX) is imported where a value is converted or a command runs.
@@ -60,6 +60,17 @@ class Parser(argparse.ArgumentParser):
 class Formatter(argparse.RawDescriptionHelpFormatter):
     def __init__(self, prog):
         super().__init__(prog, max_help_position=30, width=100)
+
+
+def command_parser(subparsers, name: str, description: str):
+    """The parser of the command ``name``: its one-line help, the one of 'frisbee --help'
+    (written once, in ``frisbee_jax.cli._COMMAND_HELP``), and its ``description``
+    ('frisbee NAME --help'), laid out by :class:`Formatter`."""
+    from . import _COMMAND_HELP  # the package: imported by the time a command is added
+
+    return subparsers.add_parser(
+        name, help=_COMMAND_HELP[name], description=description, formatter_class=Formatter
+    )
 
 
 def enable_float64() -> None:
@@ -160,14 +171,21 @@ def check_plot_path(path: Path | None) -> None:
 # Argument types
 
 
-def finite_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
-    return value
+def _argument_type(parse):
+    """``parse`` with its ``ValueError`` (one line) as argparse's ``ArgumentTypeError``."""
+
+    @functools.wraps(parse)
+    def typed(*args):
+        try:
+            return parse(*args)
+        except ValueError as e:
+            raise argparse.ArgumentTypeError(str(e)) from None
+
+    return typed
+
+
+finite_float = _argument_type(finite_number)  # a finite number
+named_float = _argument_type(named_number)  # the same, its message prefixed with a name
 
 
 def _integer(text: str) -> int:
@@ -193,14 +211,6 @@ positive_float = _checked(finite_float, lambda v: v > 0, "positive")
 non_negative_float = _checked(finite_float, lambda v: v >= 0, ">= 0")
 positive_int = _checked(_integer, lambda v: v > 0, "positive")
 seed_int = _checked(_integer, lambda v: v >= 0, ">= 0")
-
-
-def named_float(name: str, text: str) -> float:
-    """:func:`finite_float`, its message prefixed with ``name``."""
-    try:
-        return finite_float(text)
-    except argparse.ArgumentTypeError as e:
-        raise argparse.ArgumentTypeError(f"{name}: {e}") from None
 
 
 def field_spec(text: str, n: int, form: str, example: str) -> tuple[str, list[str]]:
@@ -286,60 +296,8 @@ def outcome_name(text: str) -> str:
 OUTCOME_CHOICES = f"range|{'|'.join(OUTCOME_ALIASES)}|max_height|..."
 
 
-@dataclasses.dataclass(frozen=True)
-class WindSpec:
-    speed: float  # [m/s], at ref_height for a log profile
-    direction_deg: float  # heading the wind blows towards [deg]
-    ref_height: float | None = None  # [m]; None: a constant wind
-    roughness: float | None = None  # [m]
-
-    def wind(self):
-        from .. import ConstantWind, LogWind
-
-        direction = math.radians(self.direction_deg)
-        if self.ref_height is None:
-            return ConstantWind(self.speed, direction)
-        return LogWind(
-            ref_speed=self.speed,
-            ref_height=self.ref_height,
-            roughness=self.roughness,
-            direction=direction,
-        )
-
-    def describe(self) -> str:
-        where = f"towards {self.direction_deg:g} deg from +x"
-        if self.ref_height is None:
-            return f"constant {self.speed:g} m/s {where}"
-        return (
-            f"log profile {self.speed:g} m/s at {self.ref_height:g} m (roughness "
-            f"{self.roughness:g} m) {where}"
-        )
-
-
-_WIND_FORMS = "SPEED,DIRECTION_DEG or SPEED,DIRECTION_DEG,log:REF_HEIGHT,ROUGHNESS"
-
-
-def wind_spec(text: str) -> WindSpec:
-    parts = [p.strip() for p in text.split(",")]
-    log = len(parts) == 4 and parts[2].startswith("log:")
-    if len(parts) != 2 and not log:
-        raise argparse.ArgumentTypeError(f"expected {_WIND_FORMS}, got {text!r}")
-    if log:
-        parts[2] = parts[2][len("log:") :]
-    names = ("speed", "direction", "reference height", "roughness")
-    values = [named_float(n, part) for n, part in zip(names, parts, strict=False)]
-    if values[0] < 0:
-        raise argparse.ArgumentTypeError(f"speed must be >= 0, got {parts[0]!r}")
-    if not log:
-        return WindSpec(values[0], values[1])
-    ref_height, roughness = values[2], values[3]
-    if not roughness > 0:
-        raise argparse.ArgumentTypeError(f"roughness must be positive, got {parts[3]!r}")
-    if not ref_height > roughness:
-        raise argparse.ArgumentTypeError(
-            f"reference height {ref_height:g} m must exceed the roughness {roughness:g} m"
-        )
-    return WindSpec(values[0], values[1], ref_height, roughness)
+# --wind: its parsing and description are the library's (jax-free).
+wind_spec = _argument_type(parse_wind_spec)
 
 
 # A value that starts like a negative number but is not one to argparse

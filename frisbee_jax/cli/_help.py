@@ -112,11 +112,6 @@ g {DEFAULT_GRAVITY:g} m/s^2, still air):
 """
 
 
-OUTCOME_UNITS = {
-    "t_land": "s", "x_land": "m", "y_land": "m", "range": "m", "max_height": "m",
-    "lateral": "m", "heading_change": "rad", "time_aloft": "s",
-}  # fmt: skip
-
 OUTCOMES_HELP = f"""\
 Outcomes (--of; {", ".join(f"{a} = {n}" for a, n in OUTCOME_ALIASES.items())}):
   t_land          time of landing [s] (the exact, root-found ground contact)

@@ -55,7 +55,10 @@ STATE_NAMES = (
 )  # fmt: skip
 FLIGHT_COLUMNS = ("t", "marker", "x", "y", "z")
 
-# frisbee_jax.sensitivity
+# frisbee_jax.outcomes, frisbee_jax.sensitivity
+OUTCOME_NAMES = (
+    "t_land", "x_land", "y_land", "range", "max_height", "lateral", "heading_change", "time_aloft",
+)  # fmt: skip
 OUTCOME_ALIASES = {"landing_x": "x_land", "landing_y": "y_land", "flight_time": "t_land"}
 
 # frisbee_jax.throw: THROW_FIELDS and the declared defaults of the Throw fields

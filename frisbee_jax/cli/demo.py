@@ -6,27 +6,21 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 from .. import (
     Environment,
     Range,
     design_throw,
     disc_preset,
-    paper_flight,
-    simulate,
 )
 from ..discs import DEFAULT_DISC
 from ..io import json_safe, write_csv, write_json, write_text
 from ..plot import plot_design, plot_path, plot_states, save_figure
-from ..presets import COEFFICIENT_SETS, FLIGHTS
-from ..simulation import output_times
-from ..state import STATE_NAMES
+from ..presets import COEFFICIENT_SETS, FLIGHTS, section4_flights, section4_lines
 from ._common import (
     PROG,
     SUMMARY_WIDTH,
     THROW_UNITS,
-    Formatter,
+    command_parser,
     wrap,
     writing,
 )
@@ -41,20 +35,6 @@ DESIGN_STARTS = 4
 DESIGN_STEPS = 40
 DESIGN_TOL = 1e-6
 DESIGN_DT = 0.05  # [s]
-
-# The paper's section-4 numbers (None where the paper gives none).
-PAPER_SECTION4 = {
-    "fssh3": {"x_travel": 1.62, "drop": 1.04, "spin_change": -0.10},
-    "bffl8": {
-        "x_travel": 6.71,
-        "drop": 0.84,
-        "spin0": -37.1,
-        "spin1": -35.4,
-        "phi": 0.29,
-        "theta": -0.21,
-    },
-}
-
 
 _FIXED_TEXT = ", ".join(f"{k} {v:g} {THROW_UNITS[k]}" for k, v in DESIGN_FIXED.items())
 _DESIGN_TEXT = (
@@ -84,12 +64,7 @@ summary.txt (the printed table).
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "demo",
-        help="a designed maximal-range throw; the paper's flights vs section 4",
-        description=DESCRIPTION,
-        formatter_class=Formatter,
-    )
+    p = command_parser(subparsers, "demo", DESCRIPTION)
     p.add_argument(
         "--out",
         type=Path,
@@ -105,49 +80,6 @@ def add(subparsers) -> None:
     )
     p.add_argument("--degrees", action="store_true", help="angles in the figures in degrees")
     p.set_defaults(run=run)
-
-
-def _fmt(x, spec: str = ".2f") -> str:
-    return "-" if x is None else format(x, spec)
-
-
-def _demo_table(results) -> list[str]:
-    head = (
-        f"{'flight':<7}{'coefficients':<16}{'status':<15}{'x travel':>9}{'drop':>7}"
-        f"{'spin gamma_dot':>18}{'change':>8}{'phi':>7}{'theta':>7}"
-    )
-    lines = [head, f"{'':<38}{'[m]':>9}{'[m]':>7}{'[rad/s]':>18}{'':>8}{'[rad]':>7}{'[rad]':>7}"]
-    for flight_name in FLIGHTS:
-        paper = PAPER_SECTION4[flight_name]
-        s0, s1 = paper.get("spin0"), paper.get("spin1")
-        spin = f"{s0:.2f} -> {s1:.2f}" if s0 is not None else "-"
-        change = paper.get("spin_change")
-        if change is None and s0 is not None:
-            change = s1 / s0 - 1
-        prefix = "~" if "spin_change" in paper else ""
-        lines.append(
-            f"{flight_name:<7}{'paper (sec. 4)':<16}{'':<15}"
-            f"{_fmt(paper.get('x_travel')):>9}{_fmt(paper.get('drop')):>7}{spin:>18}"
-            f"{prefix + _fmt(change, '.1%'):>8}"
-            f"{_fmt(paper.get('phi')):>7}{_fmt(paper.get('theta')):>7}"
-        )
-        for which in COEFFICIENT_SETS:
-            y0, trajectory = results[flight_name, which]
-            y0 = dict(zip(STATE_NAMES, map(float, y0), strict=True))
-            y1 = dict(zip(STATE_NAMES, map(float, trajectory.y_final), strict=True))
-            spin = f"{y0['gamma_dot']:.2f} -> {y1['gamma_dot']:.2f}"
-            change = y1["gamma_dot"] / y0["gamma_dot"] - 1
-            label = which + ("*" if which == "reconstructed" else "")
-            lines.append(
-                f"{flight_name:<7}{label:<16}{trajectory.status_name:<15}"
-                f"{y1['x'] - y0['x']:>9.2f}{y0['z'] - y1['z']:>7.2f}{spin:>18}"
-                f"{change:>8.1%}{y1['phi']:>7.2f}{y1['theta']:>7.2f}"
-            )
-    lines.append(
-        "x travel = x(end) - x(0); drop = z(0) - z(end); change = gamma_dot(end)/gamma_dot(0) - 1."
-    )
-    lines.append("* " + RECONSTRUCTED_NOTE)
-    return lines
 
 
 def _design_range():
@@ -187,17 +119,7 @@ def run(args) -> int:
     design = _design_range() if args.design else None
     if args.design:
         print(f"{PROG} demo: simulating the paper's flights", file=sys.stderr, flush=True)
-    results = {}
-    for which in COEFFICIENT_SETS:
-        for flight_name in FLIGHTS:
-            flight = paper_flight(flight_name)
-            y0 = np.asarray(flight.state0.to_array(), float)
-            # 101 output times for both flights: one compiled solve per coefficient set.
-            ts = output_times(flight.duration, flight.duration / 100)
-            trajectory = simulate(
-                y0, flight.coefficients(which), t_end=flight.duration, ts=ts, ground=False
-            )
-            results[flight_name, which] = (y0, trajectory)
+    results = section4_flights()  # 101 output times: one compiled solve per coefficient set
 
     written = []
     with writing(out):
@@ -218,7 +140,7 @@ def run(args) -> int:
                 name = f"{flight_name}_{kind}.png"
                 save_figure(fig, out / name)
                 written.append(name)
-        table = _demo_table(results)
+        table = section4_lines(results, RECONSTRUCTED_NOTE)
         if design is not None:
             result, objective, trajectory = design
             write_json(out / "design_range.json", json_safe(result.as_json()))

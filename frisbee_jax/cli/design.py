@@ -15,12 +15,12 @@ from ._common import (
     SUMMARY_WIDTH,
     THROW_UNITS,
     CLIError,
-    Formatter,
     add_environment_options,
     add_model_options,
     add_quiet_option,
     add_solver_options,
     add_t_end_option,
+    command_parser,
     field_spec,
     finite_float,
     library_errors,
@@ -140,12 +140,7 @@ def field_list(text: str) -> tuple[str, ...]:
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "design",
-        help="design a throw by gradient descent (range, target, curve, hover)",
-        description=DESCRIPTION,
-        formatter_class=Formatter,
-    )
+    p = command_parser(subparsers, "design", DESCRIPTION)
     p.add_argument("objective", choices=OBJECTIVES, help="what to optimise (see above)")
     what = p.add_argument_group("objective options")
     what.add_argument("--x", type=finite_float, metavar="X", help="target / region x [m]")

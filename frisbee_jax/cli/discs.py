@@ -5,7 +5,8 @@ import json
 from pathlib import Path
 
 from ._common import (
-    Formatter,
+    command_parser,
+    library_errors,
     wrap,
     write_outputs,
 )
@@ -121,12 +122,7 @@ d 0.269 m, A 0.057 m^2).
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "discs",
-        help="list the disc presets; --help explains every coefficient",
-        description=_discs_description(),
-        formatter_class=Formatter,
-    )
+    p = command_parser(subparsers, "discs", _discs_description())
     p.add_argument("--json", type=Path, metavar="PATH", help="write the presets as JSON")
     p.add_argument(
         "--plot", type=Path, metavar="PATH",
@@ -140,17 +136,17 @@ def add(subparsers) -> None:
 
 
 def run(args) -> int:
-    from ..discs import disc_preset, disc_to_json
+    from ..discs import disc_preset, disc_to_json, load_disc_spec
     from ..io import write_json
     from ..plot import plot_coefficients, save_figure
-    from ._resolve import load_disc_spec
 
     presets = [disc_preset(name) for name in DISC_PRESET_NAMES]
     chosen = presets
     if args.disc:
-        chosen = [
-            disc_preset(s) if s in DISC_PRESET_NAMES else load_disc_spec(s) for s in args.disc
-        ]
+        with library_errors():
+            chosen = [
+                disc_preset(s) if s in DISC_PRESET_NAMES else load_disc_spec(s) for s in args.disc
+            ]
     lines = []
     for preset in chosen:
         head, *rest = preset.summary_lines()

@@ -9,20 +9,26 @@ from pathlib import Path
 from .. import fit
 from ..aerodynamics import ALL_COEFFICIENT_NAMES, COEFFICIENT_NAMES
 from ..discs import DEFAULT_DISC
-from ..io import FLIGHT_COLUMNS, read_flight_csv, write_json
+from ..fit import perturbed
+from ..io import (
+    FLIGHT_COLUMNS,
+    read_flight_csv,
+    synth_record_environment,
+    synth_record_model,
+    write_json,
+)
 from ..plot import plot_fit, save_figure
 from ._common import (
     DEFAULT_FLIGHT,
     DEFAULT_TOL,
     PROG,
     CLIError,
-    Formatter,
-    WindSpec,
     add_environment_options,
     add_markers_option,
     add_model_options,
     add_quiet_option,
     add_solver_options,
+    command_parser,
     library_errors,
     markers_from,
     non_negative_float,
@@ -120,12 +126,7 @@ def free_names(text: str) -> tuple[str, ...] | str:
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "fit",
-        help="identify the coefficients from tracked marker positions",
-        description=DESCRIPTION,
-        formatter_class=Formatter,
-    )
+    p = command_parser(subparsers, "fit", DESCRIPTION)
     p.add_argument("flights", nargs="+", type=Path, metavar="FLIGHT.csv", help="flight CSV(s)")
     add_markers_option(p)
     p.add_argument(
@@ -203,17 +204,6 @@ def _resolve_free(free, coefficients) -> tuple[str, ...]:
     return tuple(free)
 
 
-def _perturbed(coefficients, free, fraction: float):
-    """``coefficients`` with the free ones times 1 + fraction, 1 - fraction, ... in turn."""
-    import dataclasses
-
-    changes = {
-        name: float(getattr(coefficients, name)) * (1 + fraction * (-1) ** i)
-        for i, name in enumerate(free)
-    }
-    return dataclasses.replace(coefficients, **changes) if fraction else coefficients
-
-
 def _recorded_setup(args):
     """The synth record shared by the flights, or None (some flight has none, or the
     model is given): raises CLIError for flights made with different models."""
@@ -238,27 +228,6 @@ def _recorded_setup(args):
     return given[0]
 
 
-def _recorded_model(record: dict):
-    """An options namespace for :func:`._resolve.aero` that rebuilds the recorded
-    model (a recorded file is looked for as given, then where it was at synth time)."""
-    model = record["model"]
-    specs = {}
-    for option in ("disc", "coefficients"):
-        spec = model[option]
-        if spec is not None and not Path(spec).exists() and option in model.get("files", {}):
-            spec = model["files"][option]
-        specs[option] = spec
-    return argparse.Namespace(**specs), model["flight"], bool(model["flight_mode"])
-
-
-def _recorded_env(record: dict):
-    from ..parameters import Environment
-
-    env = record["environment"]
-    wind = {} if env.get("wind") is None else {"wind": WindSpec(**env["wind"]).wind()}
-    return Environment(air_density=env["air_density"], gravity=env["gravity"], **wind)
-
-
 def _environment_given(args) -> bool:
     options = ("wind", "air_density", "altitude", "temperature", "gravity")
     return any(getattr(args, o) is not None for o in options)
@@ -273,8 +242,8 @@ def run(args) -> int:
     if record is None:
         model = aero(args, DEFAULT_FLIGHT, flight_mode=False)
     else:
-        spec, flight, flight_mode = _recorded_model(record)
-        model = aero(spec, flight, flight_mode=flight_mode)
+        disc, coefficients, flight, flight_mode = synth_record_model(record)
+        model = aero(argparse.Namespace(disc=disc, coefficients=coefficients), flight, flight_mode)
         if model.coefficients.as_dict() != record["model"]["values"]:
             notes.append(
                 f"warning      the model {model.label} differs from the one recorded by "
@@ -284,14 +253,15 @@ def run(args) -> int:
         if recorded_markers.shape != markers.shape or not np.allclose(recorded_markers, markers):
             notes.append("warning      --markers differs from the markers recorded by synth")
     if record is not None and not _environment_given(args):
-        env, environment_lines = _recorded_env(record), ["environment  as recorded by synth"]
+        env = synth_record_environment(record)
+        environment_lines = ["environment  as recorded by synth"]
     else:
         env, environment_lines = environment(args)
     perturb = args.perturb
     if perturb is None:
         perturb = DEFAULT_PERTURB if record is not None else 0.0
     args.free = _resolve_free(args.free, model.coefficients)
-    start = _perturbed(model.coefficients, args.free, perturb)
+    start = perturbed(model.coefficients, args.free, perturb)
     truth = None if record is None else record["model"]["values"]
     flights = _read_flights(args.flights, markers.shape[0])
 

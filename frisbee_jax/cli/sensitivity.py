@@ -11,13 +11,13 @@ from ._common import (
     DEFAULT_TOL,
     OUTCOME_CHOICES,
     PROG,
-    Formatter,
     add_environment_options,
     add_model_options,
     add_quiet_option,
     add_release_options,
     add_solver_options,
     add_t_end_option,
+    command_parser,
     library_errors,
     outcome_name,
     print_written,
@@ -80,12 +80,7 @@ written) or an unwritable file; 2 bad arguments or inputs.
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "sensitivity",
-        help="gradient of a flight outcome w.r.t. the release and every coefficient",
-        description=DESCRIPTION,
-        formatter_class=Formatter,
-    )
+    p = command_parser(subparsers, "sensitivity", DESCRIPTION)
     add_release_options(
         p, f"one of the paper's flights (default without --state/--throw: {DEFAULT_FLIGHT})"
     )

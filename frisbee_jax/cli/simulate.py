@@ -14,13 +14,13 @@ from ._common import (
     DEFAULT_TOL,
     PROG,
     CLIError,
-    Formatter,
     add_environment_options,
     add_ground_options,
     add_model_options,
     add_release_options,
     add_solver_options,
     add_t_end_option,
+    command_parser,
     library_errors,
     print_written,
     write_outputs,
@@ -71,9 +71,7 @@ Exit status: 0 success; 1 failed solve (files still written) or unwritable file;
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "simulate", help="simulate one throw", description=DESCRIPTION, formatter_class=Formatter
-    )
+    p = command_parser(subparsers, "simulate", DESCRIPTION)
     add_release_options(
         p, f"one of the paper's flights (default without --state/--throw: {DEFAULT_FLIGHT})"
     )

@@ -16,12 +16,12 @@ from ._common import (
     SUMMARY_WIDTH,
     THROW_DEFAULTS,
     CLIError,
-    Formatter,
     add_environment_options,
     add_model_options,
     add_quiet_option,
     add_solver_options,
     add_t_end_option,
+    command_parser,
     field_spec,
     library_errors,
     named_float,
@@ -37,11 +37,10 @@ from ._common import (
 from ._help import (
     ENVIRONMENT_HELP,
     MODEL_HELP_NO_FLIGHT,
-    OUTCOME_UNITS,
     OUTCOMES_HELP,
     RECONSTRUCTED_NOTE,
 )
-from ._names import DEFAULT_DISC, STATE_NAMES, THROW_FIELDS
+from ._names import DEFAULT_DISC, OUTCOME_NAMES, STATE_NAMES, THROW_FIELDS
 
 # NumPy and the library (and JAX) are imported in the functions that
 # use them, so that 'frisbee sweep --help' does not import them.
@@ -51,7 +50,6 @@ if TYPE_CHECKING:
 T_END = THROUGHPUT["t_end"]  # [s]
 DEFAULT_TOL = THROUGHPUT["rtol"]  # sweep's: looser than simulate's 1e-8, for throughput
 MAX_THROWS = 10_000_000
-OUTPUT_COLUMNS = tuple(OUTCOME_UNITS)  # every outcome, in the library's order
 # Throws per compiled call and device: about a second of work on one core (~450
 # throws/s), so that the progress moves and a chunk lands at least every 2 s; with 64
 # lanes, 8 throws a lane, so the lanes idle little at the end of a chunk (lane
@@ -85,7 +83,7 @@ Which throws (exactly one of):
 {ENVIRONMENT_HELP}
 {OUTCOMES_HELP}
 Output CSV (--csv PATH): the input columns (the varied then the fixed fields, or the 12
-state columns), then {",".join(OUTPUT_COLUMNS)},status
+state columns), then {",".join(OUTCOME_NAMES)},status
 with status landed, not_landed (still in the air at --t-end) or the solver's failure
 reason (e.g. invalid_input, max_steps_reached); one row per throw in input order, numbers
 in full (round-trip) precision.  A throw that did not land has NaN in every outcome
@@ -130,12 +128,7 @@ def vary_spec(text: str) -> "tuple[str, np.ndarray]":
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "sweep",
-        help="many throws at once (a grid or a states file) to a CSV of outcomes",
-        description=DESCRIPTION,
-        formatter_class=Formatter,
-    )
+    p = command_parser(subparsers, "sweep", DESCRIPTION)
     which = p.add_mutually_exclusive_group(required=True)
     which.add_argument(
         "--vary", action="append", type=vary_spec, metavar=_VARY_FORM, help="a grid axis"
@@ -180,9 +173,6 @@ def add(subparsers) -> None:
 
 def _grid(args):
     """(releases, input columns, varied axes) of ``--vary`` and ``--fixed``."""
-    import jax.numpy as jnp
-    import numpy as np
-
     from ..throw import Throw
 
     varied = once(args.vary, "vary")
@@ -193,14 +183,10 @@ def _grid(args):
     n = math.prod(len(axis) for axis in varied.values())
     if n > MAX_THROWS:
         raise CLIError(f"argument --vary: the grid has {n} throws; at most {MAX_THROWS} allowed")
-    # C order: the first field given varies slowest.
-    mesh = np.meshgrid(*varied.values(), indexing="ij")
-    columns = {name: m.ravel() for name, m in zip(varied, mesh, strict=True)}
     try:
-        throws = Throw(**{k: jnp.asarray(v) for k, v in columns.items()}, **fixed)
+        throws, columns = Throw.grid(varied, fixed)  # C order: the first field varies slowest
     except ValueError as e:
         raise CLIError(f"argument --vary/--fixed: {e}") from None
-    columns |= {name: np.full(n, value) for name, value in fixed.items()}
     return throws, columns, varied
 
 
@@ -220,53 +206,13 @@ def _states(path: Path):
     return states, dict(zip(STATE_NAMES, states.T, strict=True))
 
 
-def _fingerprint(header, inputs, model, env, args, chunk_size: int, n_devices: int):
-    """What must be equal for a resumed sweep to write the file of an uninterrupted one,
-    as ``{what: digest}``."""
-    import jax
-    import numpy as np
-
-    from .. import __version__
-    from .._resumable import digest
-
-    def tree(x):
-        leaves, treedef = jax.tree.flatten(x)
-        return (str(treedef), *(np.asarray(v, dtype=float) for v in leaves))
-
-    return {
-        "inputs (throws)": digest(tuple(header), np.asarray(inputs, dtype=float)),
-        "model (disc, coefficients, environment)": digest(
-            *tree((model.coefficients, model.disc, env))
-        ),
-        "solver settings": digest(args.t_end, args.rtol, args.atol, args.max_steps),
-        "chunk size or device count": digest(chunk_size, n_devices, LANES),
-        "version": digest(__version__, jax.__version__),
-    }
-
-
-def _kept(table, n_inputs: int):
-    """The outcomes and labels of the rows an interrupted run left in ``table``."""
-    import numpy as np
-
-    cells = table.kept_rows()
-    outcomes = {
-        name: np.array([float(row[n_inputs + j]) for row in cells])
-        for j, name in enumerate(OUTPUT_COLUMNS)
-    }
-    return outcomes, [row[-1] for row in cells]
-
-
 def run(args) -> int:
-    import dataclasses
-
     import jax
     import numpy as np
 
     from .._resumable import ChunkedTable
-    from ..outcomes import Outcomes
     from ..plot import plot_sweep, save_figure
-    from ..simulation import Status
-    from ..sweep import sweep
+    from ..sweep import TABLE_OUTPUTS, fingerprint, sweep
     from ._resolve import aero, context_lines, environment
 
     if args.states is not None and args.fixed:
@@ -287,24 +233,19 @@ def run(args) -> int:
     n = len(next(iter(columns.values())))
 
     start = time.perf_counter()
-    header = (*columns, *OUTPUT_COLUMNS, "status")
+    header = (*columns, *TABLE_OUTPUTS)
     inputs = np.column_stack(list(columns.values()))
     n_devices = len(jax.devices())
     chunk_size = args.chunk_size or CHUNK_PER_DEVICE * n_devices
-    fingerprint = _fingerprint(header, inputs, model, env, args, chunk_size, n_devices)
+    settings = (args.t_end, args.rtol, args.atol, args.max_steps)
+    prints = fingerprint(header, inputs, model.coefficients, model.disc, env, settings,
+                                chunk_size, n_devices, LANES)  # fmt: skip
     with library_errors(), writing():
-        table = ChunkedTable(args.csv, header, n, fingerprint, resume=args.resume)
+        table = ChunkedTable(args.csv, header, n, prints, resume=args.resume)
     if args.resume and table.resumed == 0:
         print(f"{PROG}: nothing to resume for {args.csv}: starting at the first throw",
               file=sys.stderr)  # fmt: skip
-    kept_outcomes, kept_labels = _kept(table, len(columns))
-
-    def append(chunk) -> None:
-        outputs = np.column_stack([getattr(chunk.outcomes, c) for c in OUTPUT_COLUMNS])
-        table.append([
-            (*inputs[chunk.start + i].tolist(), *outputs[i].tolist(), label)
-            for i, label in enumerate(chunk.labels)
-        ])  # fmt: skip
+    kept = table.kept_rows()  # an interrupted run's, before the new rows are appended
 
     try:
         with writing():
@@ -312,7 +253,7 @@ def run(args) -> int:
                 releases, model.coefficients, model.disc, env, chunk_size=chunk_size,
                 lanes=LANES, t_end=args.t_end, rtol=args.rtol, atol=args.atol,
                 max_steps=args.max_steps, progress=show_progress(args), start=table.rows_done,
-                on_chunk=append,
+                on_chunk=lambda chunk: table.append(chunk.rows(inputs)),
             )  # fmt: skip
     except ValueError as e:
         table.discard_if_empty()
@@ -327,16 +268,7 @@ def run(args) -> int:
     with writing():
         table.finish()
 
-    # Every throw, the kept ones of an interrupted run first, for the summary and figure.
-    labels = kept_labels + result.labels
-    outcomes = {k: np.concatenate([kept_outcomes[k], getattr(result.outcomes, k)])
-                for k in OUTPUT_COLUMNS}  # fmt: skip
-    status = np.array([Status.from_label(label) for label in labels], dtype=np.int32)
-    result = dataclasses.replace(
-        result,
-        outcomes=Outcomes(**outcomes, status=status),
-        n_steps=np.concatenate([np.zeros(table.resumed, np.int32), result.n_steps]),
-    )
+    result = result.after_rows(kept)  # every throw, for the summary and the figure
     figure = plot_sweep(result, args.of, columns, varied, title=what) if args.plot else None
     written = [str(args.csv), *write_outputs((args.plot, lambda p: save_figure(figure, p)))]
 

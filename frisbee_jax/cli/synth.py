@@ -10,7 +10,6 @@ from ._common import (
     DEFAULT_TOL,
     PROG,
     CLIError,
-    Formatter,
     add_environment_options,
     add_ground_options,
     add_markers_option,
@@ -18,6 +17,7 @@ from ._common import (
     add_quiet_option,
     add_release_options,
     add_solver_options,
+    command_parser,
     library_errors,
     markers_from,
     non_negative_float,
@@ -83,12 +83,7 @@ Exit status: 0 success; 1 no sample could be simulated, or an unwritable file;
 
 
 def add(subparsers) -> None:
-    p = subparsers.add_parser(
-        "synth",
-        help="synthetic marker-tracking data of one throw (flight CSV)",
-        description=DESCRIPTION,
-        formatter_class=Formatter,
-    )
+    p = command_parser(subparsers, "synth", DESCRIPTION)
     add_markers_option(p)
     p.add_argument(
         "--write-markers",
@@ -134,9 +129,14 @@ def add(subparsers) -> None:
 
 
 def run(args) -> int:
-    import numpy as np
 
-    from ..io import synth_record_path, write_flight_csv, write_json, write_markers_json
+    from ..io import (
+        synth_record,
+        synth_record_path,
+        write_flight_csv,
+        write_json,
+        write_markers_json,
+    )
     from ..markers import synthesize
     from ..presets import paper_flight
     from ._resolve import resolve
@@ -171,20 +171,12 @@ def run(args) -> int:
         if bar is not None:
             bar.set(1)
 
-    n_kept = len(np.unique(data.times))
     lines = [
         f"{rel.label}; {model.label}; ground {'on' if ground else 'off'}; duration {duration:g} s",
         *context,
         f"markers      {markers.shape[0]} ({markers_label})",
-        f"samples      {n_kept} times at {args.rate:g} Hz x {markers.shape[0]} markers = "
-        f"{len(data)} rows; noise {args.noise:g} m (seed {args.seed})",
+        *data.sampling_lines(markers.shape[0], n_times, args.rate, args.noise, args.seed, ground),
     ]
-    if n_kept < n_times:
-        last = float(data.times.max()) if len(data) else math.nan
-        why = "landed" if ground else "the solve stopped"
-        lines.append(
-            f"note         {why}: {n_times - n_kept} later times left out (last {last:g} s)"
-        )
     if args.coefficients == "reconstructed":
         lines.append("note: " + RECONSTRUCTED_NOTE)
     print("\n".join(lines))
@@ -192,48 +184,17 @@ def run(args) -> int:
         print(f"{PROG}: synth failed: no sample could be simulated", file=sys.stderr)
         return 1
 
-    record = _record(args, rel, model, env, markers, duration=duration, ground=ground)
+    record = synth_record(
+        args.csv, disc=args.disc, coefficients=args.coefficients, flight=rel.flight_name,
+        flight_mode=rel.flight_mode, model=model, environment=env, wind=args.wind,
+        release_label=rel.label, state0=rel.state0, markers=markers,
+        sampling={"rate": args.rate, "duration": duration, "noise": args.noise,
+                  "seed": args.seed, "ground": ground},
+        solver={"rtol": args.rtol, "atol": args.atol, "max_steps": args.max_steps},
+    )  # fmt: skip
     print_written(write_outputs(
         (args.csv, lambda path: write_flight_csv(path, data)),
         (synth_record_path(args.csv), lambda path: write_json(path, record)),
         write_markers,
     ))  # fmt: skip
     return 0
-
-
-def _record(args, rel, model, env, markers, *, duration: float, ground: bool) -> dict:
-    """The synth record of this run (:func:`frisbee_jax.io.read_synth_record`): the
-    model as the options that chose it and its values, so that ``fit`` rebuilds the
-    same model and can check that the values still agree."""
-    import dataclasses
-
-    from ..io import SYNTH_RECORD_FORMAT, SYNTH_RECORD_VERSION
-    from ..state import STATE_NAMES
-
-    files = {}
-    for option in ("disc", "coefficients"):
-        spec = getattr(args, option)
-        if spec is not None and Path(spec).exists():
-            files[option] = str(Path(spec).resolve())
-    return {
-        "format": SYNTH_RECORD_FORMAT,
-        "version": SYNTH_RECORD_VERSION,
-        "data": args.csv.name,
-        "model": {
-            "disc": args.disc, "coefficients": args.coefficients, "flight": rel.flight_name,
-            "flight_mode": rel.flight_mode, "files": files, "label": model.label,
-            "values": model.coefficients.as_dict(),
-        },
-        "environment": {
-            "air_density": float(env.air_density), "gravity": float(env.gravity),
-            "wind": None if args.wind is None else dataclasses.asdict(args.wind),
-        },
-        "release": {
-            "label": rel.label,
-            "state0": dict(zip(STATE_NAMES, map(float, rel.state0), strict=True)),
-        },
-        "markers": [[float(v) for v in row] for row in markers],
-        "sampling": {"rate": args.rate, "duration": duration, "noise": args.noise,
-                     "seed": args.seed, "ground": ground},
-        "solver": {"rtol": args.rtol, "atol": args.atol, "max_steps": args.max_steps},
-    }  # fmt: skip
