@@ -620,18 +620,29 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     # release against a fast, spinning one).  Measured on 8 default starts: 2.5-3x
     # faster a step, and half the compilation time (design/decisions.md D15c).
     # The optimiser's update, which is cheap and the same for every start, is vmapped.
-    # A start that is no longer alive (failed or pruned) is not solved at all: under
-    # lax.cond its flight costs nothing, so pruning starts makes the steps cheaper.
-    def skipped(zi, model):
-        zero = jnp.zeros((), zi.dtype)
-        return (zero, jnp.asarray(int(LANDED), jnp.result_type(int))), jnp.zeros_like(zi)
+    # A start that is no longer alive (failed or pruned) is not solved at all: a
+    # while_loop runs over the live starts only (gathered first), so pruning starts
+    # makes the steps cheaper.  (Each flight under lax.cond on its start being alive
+    # instead made every step 1.85x slower, 280 against 150 ms for 8 live starts.)
+    def values_and_grads(z, alive, model):
+        order = jnp.argsort(~alive, stable=True)  # the live starts first
 
-    def value_and_grad_if(zi_alive, model):
-        zi, alive_i = zi_alive
-        return jax.lax.cond(alive_i, value_and_grad, skipped, zi, model)
+        def body(carry):
+            i, loss, status, grad = carry
+            k = order[i]
+            (loss_k, status_k), grad_k = value_and_grad(z[k], model)
+            return (i + 1, loss.at[k].set(loss_k), status.at[k].set(status_k),
+                    grad.at[k].set(grad_k))  # fmt: skip
+
+        n = z.shape[0]
+        start = (jnp.zeros((), jnp.int32), jnp.zeros(n, z.dtype),
+                 jnp.full(n, int(LANDED), jnp.int32), jnp.zeros_like(z))  # fmt: skip
+        live = jnp.sum(alive, dtype=jnp.int32)
+        _, loss, status, grad = jax.lax.while_loop(lambda c: c[0] < live, body, start)
+        return (loss, status), grad
 
     def step(z, opt_state, best_loss, best_z, alive, lr, model):
-        (loss, status), grad = jax.lax.map(lambda za: value_and_grad_if(za, model), (z, alive))
+        (loss, status), grad = values_and_grads(z, alive, model)
         return jax.vmap(update, in_axes=(0, 0, 0, 0, 0, None, 0, 0, 0))(
             z, opt_state, best_loss, best_z, alive, lr, loss, status, grad
         )
