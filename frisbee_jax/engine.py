@@ -6,7 +6,10 @@ slowest throw.  Here a fixed number of *lanes* each fly one throw; one
 pieces (the solver's ``step``, the ``PIDController``'s ``adapt_step_size``, the
 same wrapped term and end-time clipping as ``diffeqsolve``, so each throw takes
 exactly the steps ``diffeqsolve`` takes), and a lane whose throw has ended loads
-the next throw of the block at once.
+the next throw of the block at once.  In the iterations where some throw lands,
+the landing refinement and the refill run on the landed lanes only, gathered (up
+to 8 at a time; on every lane when more land at once): most such iterations have
+one or two landings among hundreds of lanes.
 
 The outcomes are accumulated per lane on every accepted step, exactly as
 :func:`~frisbee_jax.outcomes` computes them from the saved steps of one solve:
@@ -43,6 +46,7 @@ from .simulation import Status, prepare
 __all__ = ["fly_block", "BlockResult"]
 
 _NEWTON_ITERATIONS = 8
+_FEW_LANES = 8  # landings refined, lanes refilled, on a gathered few lanes at a time
 
 
 class BlockResult(eqx.Module):
@@ -182,6 +186,25 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         return jax.tree.map(lambda a, b: jnp.where(landed, a, b), landing, new)
 
     take = lambda tree, i: jax.tree.map(lambda x: x[i], tree)  # noqa: E731
+    put = lambda tree, i, part: jax.tree.map(  # noqa: E731
+        lambda x, p: x.at[i].set(p, mode="drop"), tree, part
+    )
+    few = min(_FEW_LANES, lanes)
+
+    def some_lanes(mask, compact, every, *operands):
+        """``compact(which, *operands)`` on the at most ``few`` lanes of ``mask``
+        (``which``: their indices, ``lanes`` where there are fewer), else
+        ``every(*operands)``: in most iterations one or two lanes land, and work on
+        all of them would be wasted on the rest."""
+        which = jnp.nonzero(mask, size=few, fill_value=lanes)[0]
+        return jax.lax.cond(
+            jnp.sum(mask) <= few, lambda *ops: compact(which, *ops), every, *operands
+        )
+
+    def land_few(which, new, landed, before):
+        sub = take((new, landed, before), jnp.minimum(which, lanes - 1))
+        refined = jax.vmap(land_one)(sub[0], sub[1] & (which < lanes), sub[2])
+        return put(new, which, refined)  # the fill index, lanes, is dropped
 
     def cond(carry):
         return jnp.any(carry[1] >= 0)
@@ -192,7 +215,9 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         new, landed, failed, before = jax.vmap(step_one)(lane)
         # Throws land in few iterations: refine only then (a cond outside the vmap).
         lane = jax.lax.cond(
-            jnp.any(landed), lambda: jax.vmap(land_one)(new, landed, before), lambda: new
+            jnp.any(landed),
+            lambda: some_lanes(landed, land_few, jax.vmap(land_one), new, landed, before),
+            lambda: new,
         )
         ended_in_air = (lane.t >= t1) & ~landed
         out_of_steps = lane.steps >= settings.max_steps
@@ -217,12 +242,20 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
             }
             new_idx = jnp.where(done, ptr + jnp.cumsum(done, dtype=jnp.int32) - 1, idx)
             ptr = ptr + jnp.sum(done, dtype=jnp.int32)
-            reload = take(fresh, jnp.clip(new_idx, 0, n - 1))
-            lane = jax.tree.map(
-                lambda u, v: jnp.where(done.reshape(done.shape + (1,) * (u.ndim - 1)), u, v),
-                reload,
-                lane,
-            )
+            source = jnp.clip(new_idx, 0, n - 1)
+
+            def reload_few(which, lane):
+                return put(lane, which, take(fresh, source[jnp.minimum(which, lanes - 1)]))
+
+            def reload_every(lane):
+                reload = take(fresh, source)
+                return jax.tree.map(
+                    lambda u, v: jnp.where(done.reshape(done.shape + (1,) * (u.ndim - 1)), u, v),
+                    reload,
+                    lane,
+                )
+
+            lane = some_lanes(done, reload_few, reload_every, lane)
             idx = jnp.where(done, jnp.where(new_idx < n, new_idx, -1), idx)
             return lane, idx, ptr, out
 

@@ -177,6 +177,27 @@ def test_lanes_are_refilled():
     assert result.outcomes.range[17] == pytest.approx(float(single.range), rel=1e-9)
 
 
+def test_many_lanes_landing_at_once():
+    """Landings are refined and lanes refilled on a gathered few lanes (8) at a time,
+    on all lanes when more land in one iteration: 10 copies of one throw land
+    together, then 10 copies of another, beside throws that land alone."""
+    f = _throws(24, seed=6)
+    for name in f:
+        f[name][1:10], f[name][13:22] = f[name][0], f[name][12]
+    result = fj.sweep(_batch(f), ULTRASTAR.coefficients, lanes=12, progress=False, **SETTINGS)
+    assert set(result.labels) == {"landed"}
+    for copies in (range(10), range(12, 22)):
+        for name in OUTCOME_NAMES:
+            values = getattr(result.outcomes, name)[list(copies)]
+            assert np.all(values == values[0]), name
+    for i in (0, 10, 11, 12, 22, 23):
+        throw = fj.Throw(**{k: float(v[i]) for k, v in f.items()})
+        single = fj.outcomes(throw, ULTRASTAR.coefficients, settings=result.settings)
+        for name in OUTCOME_NAMES:
+            expected = float(getattr(single, name))
+            assert getattr(result.outcomes, name)[i] == pytest.approx(expected, rel=1e-9, abs=1e-9)
+
+
 def test_batched_coefficients():
     # Sweep a coefficient instead of the release: shared throw, batched C_M0.
     c = ULTRASTAR.coefficients
