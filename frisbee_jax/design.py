@@ -268,11 +268,13 @@ def _check_design(free, fixed, bounds):
             raise ValueError(f"bounds of {f} must be finite with lo < hi, got {lo}:{hi}")
 
 
-def _make_throw(z, free, fixed, lo, hi):
-    """The Throw with ``fixed`` values and free field i = lo_i + (hi_i − lo_i) σ(z_i)."""
-    values = {name: jnp.asarray(v, z.dtype) for name, v in fixed.items()}
+def _make_throw(z, free, fixed, lo, hi, xp=jnp):
+    """The Throw with ``fixed`` values and free field i = lo_i + (hi_i − lo_i) σ(z_i);
+    ``xp=np`` for concrete NumPy values (no JAX operation)."""
+    sigmoid = jax.nn.sigmoid if xp is jnp else (lambda x: 1.0 / (1.0 + np.exp(-x)))
+    values = {name: xp.asarray(v, z.dtype) for name, v in fixed.items()}
     for i, name in enumerate(free):
-        values[name] = lo[i] + (hi[i] - lo[i]) * jax.nn.sigmoid(z[i])
+        values[name] = lo[i] + (hi[i] - lo[i]) * sigmoid(z[i])
     return Throw(**values)
 
 
@@ -460,12 +462,16 @@ def design_throw(
             seconds=time.perf_counter() - start_time,
         )  # fmt: skip
     k = int(np.argmin(np.where(valid, bl, np.inf)))
-    throw = _make_throw(best_z[k], free, fixed, model.lo, model.hi)
+    # From here on in NumPy where it can be: each JAX operation on a concrete array is
+    # a small program of its own (about 40 ms each from the command line's cache).
+    z_best = np.asarray(best_z)[k]
+    throw = _make_throw(z_best, free, fixed, lo, hi, xp=np)
     # The optimum re-simulated by the evaluation program (the same solve as
-    # simulate with these settings, vmapped: no compilation of its own).
-    losses, values, trajs = evaluate(jnp.broadcast_to(best_z[k], best_z.shape), model)
-    traj = jax.tree.map(lambda x: x[0], trajs)
+    # simulate with these settings: no compilation of its own).
+    losses, values, trajs = evaluate(jnp.asarray(np.broadcast_to(z_best, best_z.shape)), model)
+    traj = jax.tree.map(lambda x: np.asarray(x)[0], trajs)
     y0, outcome = _release_outcomes(throw, traj)
+    y0 = np.asarray(y0)
     report = objective.report(traj, y0)
     return DesignResult(
         value=np.asarray(float(values[0])),
@@ -514,14 +520,14 @@ def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk):
     """Best of ``n`` uniformly random releases in the bounds (same simulations)."""
     rng = np.random.default_rng(seed + 1)
     u = rng.uniform(1e-6, 1 - 1e-6, size=(n, len(free)))
-    zs = jnp.asarray(np.log(u / (1 - u)), model.lo.dtype)
-    # A fixed chunk, padded: one compilation whatever the budget.
+    zs = np.log(u / (1 - u)).astype(model.lo.dtype)
+    # A fixed chunk, padded: one compilation whatever the budget (sliced in NumPy).
     size = chunk
     pad = (-n) % size
-    zs_p = jnp.concatenate([zs, jnp.repeat(zs[:1], pad, axis=0)])
+    zs_p = np.concatenate([zs, np.repeat(zs[:1], pad, axis=0)])
     losses, values = [], []
     for i in range(0, n + pad, size):
-        lo, va, _ = evaluate(zs_p[i : i + size], model)
+        lo, va, _ = evaluate(jnp.asarray(zs_p[i : i + size]), model)
         losses.append(np.asarray(lo))
         values.append(np.asarray(va))
     losses = np.concatenate(losses)[:n]
