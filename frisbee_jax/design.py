@@ -9,8 +9,8 @@ so the optimiser works on unconstrained z and a bound is approached smoothly,
 never by clipping a gradient to zero.  Fixed fields keep their values exactly.
 
 :func:`design_throw` runs several random starts in one jitted optax update step
-(their flights solved one after another with ``lax.map``, the optimiser's update
-vmapped), each start minimising ``objective.loss``.  A start
+(the live starts' flights solved one after another in a ``while_loop``, the
+optimiser's update vmapped), each start minimising ``objective.loss``.  A start
 whose flight fails (did not land, hit a solver limit, or produced a non-finite
 loss or gradient) is frozen at its last valid point and marked: the point that
 failed is never reported; the best landed point it reached before may be.
@@ -620,7 +620,7 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
         value = jnp.where(ok, objective.value(traj, y0), jnp.nan)
         return jnp.where(ok, loss, jnp.inf), value, traj
 
-    # The starts' flights are solved one after another (lax.map), not vmapped: a
+    # The starts' flights are solved one after another (a loop), not vmapped: a
     # vmapped solve runs every start to the step count of its slowest, and the
     # starts of a design differ by up to 10x in solver steps (a slow, spinless
     # release against a fast, spinning one).  Measured on 8 default starts: 2.5-3x
