@@ -59,6 +59,18 @@ _OPTIONAL = {"range": (), "target": ("flight_time",), "curve": ("min_range",),
              "hover": ("z_min",)}  # fmt: skip
 _OBJECTIVE_OPTIONS = ("x", "y", "radius", "z_min", "direction", "flight_time", "min_range")
 _BOUNDS_TEXT = ", ".join(f"{k} {lo:g}:{hi:g}" for k, (lo, hi) in DEFAULT_BOUNDS.items())
+_BUDGET_TEXT = wrap(
+    "Budget: ",
+    f"--starts N starts (default {DEFAULT_STARTS}) of at most --steps N steps (default "
+    f"{DEFAULT_STEPS}; it stops earlier once no start improves), --seed S for the starts and "
+    f"the random search.  Every --prune-every K steps (default {DEFAULT_PRUNE_EVERY}; 0: never) "
+    "the worse half of the starts is dropped and no longer solved, down to 3 starts: a "
+    "design solves about half the flights of all its starts to the end.  The first step "
+    "compiles the forward-mode solve: about a minute on two cores; a later run takes it "
+    "from the cache.",
+    indent=0,
+    width=88,
+)
 DESCRIPTION = f"""\
 Design a release by gradient descent through the solver: several random starts at once
 (Adam on the free Throw fields, each kept inside its bounds by a smooth sigmoid map),
@@ -94,12 +106,7 @@ Design variables (Throw fields; see 'frisbee simulate --help' for their meaning)
   Without --disc/--coefficients: the disc {DEFAULT_DISC}; table1/reconstructed are the bffl8 row.
 
 {ENVIRONMENT_HELP}
-Budget: --starts N starts (default {DEFAULT_STARTS}) of at most --steps N steps (default
-{DEFAULT_STEPS}; it stops earlier once no start improves), --seed S for the starts and the
-random search.  Every --prune-every K steps (default {DEFAULT_PRUNE_EVERY}; 0: never) the
-worse half of the starts is dropped and no longer solved, down to 3 starts, so a design
-solves about half the flights of all its starts to the end.  The first step compiles the
-forward-mode solve: about a minute on two cores; a later run takes it from the cache.
+{_BUDGET_TEXT}
 
 Outputs (written atomically):
   --json PATH           {{"objective", "value", "loss", "throw": {{field: value}},
