@@ -393,7 +393,7 @@ def design_throw(
         opt_state = _with_learning_rate(opt_state, jnp.full((starts,), schedule(0), dtype))
     best_loss = jnp.full((starts,), jnp.inf, dtype)
     best_z = z
-    alive = jnp.ones((starts,), bool)
+    alive = np.ones(starts, bool)  # the starts the next step solves
     frozen_status = [None] * starts
     history, recent = [], []
     stopped = f"step budget: {steps} steps"
@@ -403,28 +403,26 @@ def design_throw(
         for i in range(steps):
             lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
             z, opt_state, best_loss, best_z, ok, status = run_step(
-                z, opt_state, best_loss, best_z, alive, lr, model
+                z, opt_state, best_loss, best_z, jnp.asarray(alive), lr, model
             )
             n_taken = i + 1
+            flights += int(alive.sum())
             ok_np, status_np = np.array(ok), np.asarray(status)
             for k in range(starts):
                 if frozen_status[k] is None and not ok_np[k]:
                     code = int(status_np[k])
                     why = "non-finite loss or gradient" if code == LANDED else None
                     frozen_status[k] = why or outcome_status_label(code)
-            flights += int(np.sum(np.asarray(alive)))
             bl = np.asarray(best_loss)
+            history.append(_best(bl))
+            show(i + 1, history[-1])
             if not ok_np.any():
-                history.append(_best(bl))
-                show(i + 1, history[-1])
                 stopped = f"every start failed (step {n_taken})"
                 break
             if prune_every and n_taken % prune_every == 0:
                 for k in _pruned(bl, ok_np, prune_to):
                     ok_np[k], frozen_status[k] = False, f"pruned at step {n_taken}"
-            alive = jnp.asarray(ok_np)
-            history.append(_best(bl))
-            show(i + 1, history[-1])
+            alive = ok_np
             recent.append(bl.copy())
             if len(recent) > patience:
                 old = recent.pop(0)

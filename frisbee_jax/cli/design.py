@@ -45,7 +45,7 @@ from ._names import DEFAULT_BOUNDS, DEFAULT_DISC, DESIGN_FIELDS, THROW_FIELDS
 OBJECTIVES = ("range", "target", "curve", "hover")
 
 T_END = DESIGN["t_end"]  # [s]
-DEFAULT_MAX_STEPS = DESIGN["max_steps"]  # the reverse pass checkpoints this budget
+DEFAULT_MAX_STEPS = DESIGN["max_steps"]  # the solver's step budget of every flight
 DEFAULT_STARTS = 8
 DEFAULT_STEPS = 100
 DEFAULT_PRUNE_EVERY = 10  # successive halving of the starts (design/decisions.md D21)
