@@ -172,7 +172,13 @@ def _export(key: str, fn, treedef, leaves, out_treedef):
         return [jax.numpy.asarray(x, x.dtype) for x in out_leaves]
 
     try:
-        specs = [jax.ShapeDtypeStruct(x.shape, x.dtype) for x in leaves]
+        # Arrays sharded over several devices (a sweep's chunk) keep their sharding.
+        specs = [
+            jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=x.sharding)
+            if len(x.sharding.device_set) > 1
+            else jax.ShapeDtypeStruct(x.shape, x.dtype)
+            for x in leaves
+        ]
         exported = jax.export.export(jax.jit(flat))(*specs)
         data = bytes(exported.serialize())
     except Exception:

@@ -45,8 +45,9 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import Bool, Int
 
+from . import _exported
 from ._text import SUMMARY_WIDTH, UNITS, fill
-from .engine import fly_block
+from .engine import BlockResult, fly_block
 from .outcomes import OUTCOME_NAMES, Outcomes, outcome_status_label
 from .parameters import Disc, Environment
 from .settings import THROUGHPUT, SolveSettings
@@ -408,6 +409,7 @@ def sweep(
 
     axes = tuple(0 if b else None for b in batched)
     run, mesh = _block_function(treedef, axes, settings, devices, lanes)
+    static = (axes, settings, devices, lanes)
     sharded = NamedSharding(mesh, PartitionSpec("batch"))
     replicated = NamedSharding(mesh, PartitionSpec())
 
@@ -426,7 +428,7 @@ def sweep(
     try:
         for i in range(n_chunks):
             first = start + i * chunk
-            out = _fly_chunk(run, treedef, padded, batched, sharded, first, chunk)
+            out = _fly_chunk(run, treedef, padded, batched, sharded, first, chunk, static)
             parts.append(out)
             stop = min(first + chunk, n)
             if on_chunk is not None:
@@ -470,9 +472,22 @@ def sweep(
     )
 
 
-def _fly_chunk(run, treedef, padded, batched, sharded, first: int, chunk: int):
+def _block_tree():
+    """The tree structure of a :class:`~frisbee_jax.engine.BlockResult` (every
+    field an array)."""
+    z = np.zeros(())
+    outcomes = Outcomes(**{name: z for name in OUTCOME_NAMES}, status=z)
+    return jax.tree.structure(BlockResult(outcomes, z, z))
+
+
+_BLOCK_TREE = _block_tree()
+
+
+def _fly_chunk(run, treedef, padded, batched, sharded, first: int, chunk: int, static):
     """The engine's result for throws ``first … first + chunk − 1`` of the padded
-    batch, as NumPy arrays (gathered from every host)."""
+    batch, as NumPy arrays (gathered from every host).  In one process, through the
+    store of traced programs when the command line set one up (``_exported.py``): a
+    later ``frisbee sweep`` flies its chunks without tracing the engine."""
     chunk_leaves = []
     for x, b in zip(padded, batched, strict=True):
         if b:
@@ -482,9 +497,11 @@ def _fly_chunk(run, treedef, padded, batched, sharded, first: int, chunk: int):
             )
         else:
             chunk_leaves.append(x)
-    out = run(jax.tree.unflatten(treedef, chunk_leaves))
+    args = jax.tree.unflatten(treedef, chunk_leaves)
     if jax.process_count() > 1:
         from jax.experimental import multihost_utils
 
-        out = multihost_utils.process_allgather(out, tiled=True)
+        out = multihost_utils.process_allgather(run(args), tiled=True)
+    else:
+        out = _exported.call("sweep.block", run, (args,), static, _BLOCK_TREE)
     return jax.tree.map(np.asarray, out)

@@ -90,10 +90,15 @@ SWEEP = [
     "--chunk-size", "8",
 ]  # fmt: skip
 T_END = ["--t-end", "3"]
+CACHE = [""]  # the command line's cache directory of the running test
 
 
 def _frisbee(*args):
-    env = {**os.environ, "MPLBACKEND": "Agg"}
+    """``frisbee ARGS`` in a new process, with the command line's own cache in
+    ``CACHE`` (the suite's JAX cache dropped): the runs after the first load the
+    traced engine from it (``_exported.py``) instead of tracing it again."""
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    env |= {"MPLBACKEND": "Agg", "FRISBEE_CACHE_DIR": CACHE[0]}
     return subprocess.Popen(
         [sys.executable, "-m", "frisbee_jax.cli", *args],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
@@ -131,7 +136,9 @@ def _interrupt_midway(csv, sig) -> tuple[int, str, str]:
 def test_killed_or_interrupted_sweep_resumes_to_the_uninterrupted_file(tmp_path):
     """A sweep of 240 throws in chunks of 8, killed (SIGKILL) or interrupted (SIGINT,
     as Ctrl-C) midway, keeps every finished chunk; --resume flies the rest, and the
-    file equals the uninterrupted run's byte for byte."""
+    file equals the uninterrupted run's byte for byte.  The runs after the first
+    fly from the stored engine, the first traced it: the same bytes either way."""
+    CACHE[0] = str(tmp_path / "cache")
     whole = tmp_path / "whole.csv"
     code, _, err = _run(*SWEEP, *T_END, "--csv", str(whole))
     assert code == 0, err

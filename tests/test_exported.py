@@ -135,6 +135,26 @@ def test_a_stored_sensitivity_equals_the_traced_one(store, monkeypatch):
     assert_tree_allclose(run(), first, rtol=1e-12, atol=1e-12)  # the usual path
 
 
+def test_a_stored_sweep_flies_its_chunks_without_a_trace(store, monkeypatch):
+    sweep = importlib.import_module("frisbee_jax.sweep")
+    throws = fj.Throw(speed=np.linspace(10.0, 15.0, 6), spin=-60.0, height=1.0)
+
+    def run():
+        return fj.sweep(throws, ULTRASTAR.coefficients, ULTRASTAR.disc, t_end=3.0, lanes=2,
+                        chunk_size=4, progress=False)  # fmt: skip
+
+    first = run()
+    assert first.n_chunks == 2 and set(first.labels) == {"landed"}
+    assert [k.rsplit("-", 1)[0] for k in store] == ["export-block"] and store.puts == 1
+    _exported._loaded.clear()
+    sweep._block_function.cache_clear()  # a new process: nothing traced yet
+    monkeypatch.setattr(sweep, "fly_block", _no_trace)  # called only while tracing
+    again = run()
+    assert_tree_allclose(again.outcomes, first.outcomes, rtol=0.0, atol=0.0)
+    np.testing.assert_array_equal(again.n_steps, first.n_steps)
+    assert again.lane_efficiency == first.lane_efficiency and store.puts == 1
+
+
 def test_a_program_that_cannot_be_exported_is_traced_once_a_process(store, monkeypatch):
     first = _fly()
     store.clear()
