@@ -2,7 +2,8 @@
 data, honest standard errors with noise, and the gain from fitting many flights.
 
 Every fit here has one flight of 61 samples (bffl8's first 0.5 s at 120 Hz) or
-three such flights, so the suite compiles the solve twice.
+three such flights, so the suite compiles the solve twice (the single-flight fits
+share one progress callable, which is part of the compiled solve).
 """
 
 import dataclasses
@@ -50,18 +51,27 @@ def _synth(y0, noise, seed):
     return synthesize(y0, TRUTH, markers=DEFAULT_MARKERS, duration=DURATION, noise=noise, seed=seed)
 
 
+CALLS = []
+
+
+def _record(*report):
+    """The progress callable of the single-flight fits: one function, so that they
+    share their compiled solve (the callable is part of it)."""
+    CALLS.append(report)
+
+
 @pytest.fixture(scope="module")
 def single():
     """The noisy single-flight fit (release a), with its progress reports."""
-    calls = []
+    CALLS.clear()
     data = _synth(_releases()[0], SIGMA, seed=11)
-    res = fit(data, DEFAULT_MARKERS, START, free=FREE, progress=lambda *a: calls.append(a))
-    return res, calls
+    res = fit(data, DEFAULT_MARKERS, START, free=FREE, progress=_record)
+    return res, list(CALLS)
 
 
 def test_noise_free_recovery():
     a = _releases()[0]
-    res = fit(_synth(a, 0.0, seed=0), DEFAULT_MARKERS, START, free=FREE, progress=False)
+    res = fit(_synth(a, 0.0, seed=0), DEFAULT_MARKERS, START, free=FREE, progress=_record)
     assert res.status == "successful"
     assert res.rms_start_m > 1e-3  # the start is really off
     # The data come from the same solver at the same tolerances, so the optimum is
