@@ -22,12 +22,13 @@ def test_outcome_definitions():
     assert float(o.t_land) == float(traj.t_final) == float(o.time_aloft)
     assert float(o.x_land) == pytest.approx(rows[-1, 1], abs=1e-9)
     assert float(o.range) == pytest.approx(np.hypot(rows[-1, 1], rows[-1, 2]), abs=1e-9)
-    # The Hermite-refined maximum on the 20 ms grid vs a 0.1 ms grid around the top
-    # (which itself misses the top by at most g dt^2 / 8 ~ 1e-8 m).
+    # The Hermite-refined maximum on the 20 ms grid vs a 0.06 ms grid around the top
+    # (which itself misses the top by at most g dt^2 / 8 ~ 5e-9 m); as many points as
+    # the 20 ms grid, so that the solve compiled for it is reused.
     t_top = rows[np.argmax(rows[:, 3]), 0]
     fine = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, t_end=t_top + 0.03,
-                       ts=jnp.linspace(t_top - 0.03, t_top + 0.03, 601), rtol=1e-10,
-                       atol=1e-10)  # fmt: skip
+                       ts=jnp.linspace(t_top - 0.03, t_top + 0.03, traj.ts.shape[0]),
+                       rtol=1e-10, atol=1e-10)  # fmt: skip
     z_top = float(np.max(np.asarray(fine.ys[:, 2])))
     assert float(o.max_height) == pytest.approx(z_top, abs=1e-7)
     assert float(o.max_height) > rows[:, 3].max()  # strictly above the coarse grid's best
@@ -143,6 +144,10 @@ def test_reverse_mode_equals_forward_mode_and_no_nan_gradients_at_edges():
 
 
 def test_outcomes_need_an_output_grid():
-    traj = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, dt=None, t_end=0.1, ground=False)
+    # What simulate(..., dt=None) returns (tests/test_simulation.py): no grid rows.
+    y0 = THROW.to_state().to_array()
+    traj = fj.Trajectory(ts=jnp.zeros(0), ys=jnp.zeros((0, 12)), t_final=jnp.asarray(0.1),
+                         y_final=y0, landed=jnp.asarray(False), status=jnp.asarray(0),
+                         n_steps=jnp.asarray(10))  # fmt: skip
     with pytest.raises(ValueError, match="needs a trajectory with an output grid"):
         flight_outcomes(traj, THROW.to_state())

@@ -56,11 +56,12 @@ def test_landing_matches_dense_output_bisection(which):
 
 
 def test_trajectory_grid_and_rows():
-    traj = fj.simulate(BFFL8.state0, BFFL8.reconstructed, dt=0.01, t_end=10.0)
+    # The defaults (dt = 0.01 s, t_end = 20 s): the solve compiled for the landing test.
+    traj = fj.simulate(BFFL8.state0, BFFL8.reconstructed)
     t_land = float(traj.t_final)
     ts = np.asarray(traj.ts)
-    # The grid is every multiple of dt up to t_end = 10 s; past landing it is inf.
-    assert ts.shape == (1001,)
+    # The grid is every multiple of dt up to t_end = 20 s; past landing it is inf.
+    assert ts.shape == (2001,)
     n_valid = int(np.floor(t_land / 0.01)) + 1
     np.testing.assert_allclose(ts[:n_valid], 0.01 * np.arange(n_valid), atol=1e-15)
     assert np.all(np.isinf(ts[n_valid:]))
