@@ -26,3 +26,8 @@ DESIGN = {**THROUGHPUT, "solver": "tsit5", "max_steps": 4096, "adjoint": "forwar
 """Throw design: rtol = atol = 1e-6, the objectives on a 0.05 s output grid, a smaller
 step budget, and forward-mode derivatives (a handful of free fields: jacfwd compiles in
 about two thirds of the time of the checkpointed reverse pass, benchmarks/README.md)."""
+
+PRUNING = {"prune_every": 10, "prune_to": 3}
+"""A design's successive halving of its starts (``design_throw``, ``frisbee design``):
+every 10 steps the worse half of the live starts is dropped, never below 3 (chosen by
+replaying recorded designs, design/decisions.md D21)."""

@@ -50,7 +50,7 @@ import numpy as np
 import optax
 from jaxtyping import Float
 
-from . import _exported
+from . import _defaults, _exported
 from ._text import SUMMARY_WIDTH, fill, number
 from .aerodynamics import Coefficients
 from .objectives import Objective
@@ -293,8 +293,8 @@ def design_throw(
     learning_rate: float = 0.1,
     tol: float = 1e-5,
     patience: int = 10,
-    prune_every: int | None = 10,
-    prune_to: int = 3,
+    prune_every: int | None = _defaults.PRUNING["prune_every"],
+    prune_to: int = _defaults.PRUNING["prune_to"],
     seed: int = 0,
     settings: SolveSettings | None = None,
     random_search: bool = True,

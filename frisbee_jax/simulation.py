@@ -17,6 +17,7 @@ The solver settings are one :class:`~frisbee_jax.SolveSettings` (``settings.py``
 """
 
 import enum
+import functools
 import math
 
 import equinox as eqx
@@ -423,8 +424,9 @@ def simulate(
     )  # fmt: skip
 
 
+@functools.cache
 def _trajectory_tree():
-    """The tree structure of a :class:`Trajectory` (every field an array)."""
+    """The tree structure of a :class:`Trajectory` (every field an array), built once."""
     z = np.zeros(())
     return jax.tree.structure(
         Trajectory(ts=z, ys=z, t_final=z, y_final=z, landed=z, status=z, n_steps=z)

@@ -8,6 +8,7 @@ target design (run once, module-scoped) and a hover design.
 """
 
 import contextlib
+import inspect
 import io
 import json
 import math
@@ -226,3 +227,7 @@ def test_prune_every_zero_keeps_every_start(tmp_path, monkeypatch):
     assert seen == [None] and not js.exists()
     assert main(["design", "range", "--prune-every", "-1", "--json", str(js)]) == 2
     assert seen == [None]
+    # The help states the library's pruning defaults (it cannot import them with JAX).
+    defaults = inspect.signature(fj.design_throw).parameters
+    assert cli_design.DEFAULT_PRUNE_EVERY == defaults["prune_every"].default == 10
+    assert f"down to {defaults['prune_to'].default} " in " ".join(cli_design._BUDGET_TEXT.split())

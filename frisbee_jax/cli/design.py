@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from .. import _defaults
 from .._defaults import DESIGN
 from ._common import (
     PROG,
@@ -48,7 +49,9 @@ T_END = DESIGN["t_end"]  # [s]
 DEFAULT_MAX_STEPS = DESIGN["max_steps"]  # the solver's step budget of every flight
 DEFAULT_STARTS = 8
 DEFAULT_STEPS = 100
-DEFAULT_PRUNE_EVERY = 10  # successive halving of the starts (design/decisions.md D21)
+# The successive halving of the starts (design/decisions.md D21), the library's defaults.
+DEFAULT_PRUNE_EVERY = _defaults.PRUNING["prune_every"]
+DEFAULT_PRUNE_TO = _defaults.PRUNING["prune_to"]
 DEFAULT_TOL = DESIGN["rtol"]  # looser than simulate's: every step is a derivative solve
 DEFAULT_DT = DESIGN["dt"]  # [s]
 
@@ -64,7 +67,8 @@ _BUDGET_TEXT = wrap(
     f"--starts N starts (default {DEFAULT_STARTS}) of at most --steps N steps (default "
     f"{DEFAULT_STEPS}; it stops earlier once no start improves), --seed S for the starts and "
     f"the random search.  Every --prune-every K steps (default {DEFAULT_PRUNE_EVERY}; 0: never) "
-    "the worse half of the starts is dropped and no longer solved, down to 3 starts: a "
+    f"the worse half of the starts is dropped and no longer solved, down to {DEFAULT_PRUNE_TO} "
+    "starts: a "
     "design solves about half the flights of all its starts to the end.  The first step "
     "compiles the forward-mode solve: about a minute on two cores; a later run takes it "
     "from the cache.",
@@ -184,8 +188,8 @@ def add(subparsers) -> None:
     )  # fmt: skip
     budget.add_argument(
         "--prune-every", type=seed_int, default=DEFAULT_PRUNE_EVERY, metavar="K",
-        help=f"drop the worse half of the starts every K steps, down to 3 (default "
-        f"{DEFAULT_PRUNE_EVERY}; 0: keep them all)",
+        help=f"drop the worse half of the starts every K steps, down to {DEFAULT_PRUNE_TO} "
+        f"(default {DEFAULT_PRUNE_EVERY}; 0: keep them all)",
     )  # fmt: skip
     budget.add_argument("--seed", type=int, default=0, metavar="S", help="random seed (0)")
     add_t_end_option(budget, default=T_END, help=f"latest landing time [s] (default {T_END:g})")
