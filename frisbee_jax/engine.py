@@ -87,8 +87,10 @@ def _clip_floor(t1: float, dtype) -> float:
     return float(x)
 
 
-def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSettings, lanes: int):
-    """Flies every throw of a block to the ground (traced; call under ``jit``).
+def fly_block(
+    y0s, coefficients, disc, environment, axes, settings: SolveSettings, lanes: int, live=None
+):
+    """Flies every live throw of a block to the ground (traced; call under ``jit``).
 
     Args:
         y0s: release 12-states, shape (N, 12).
@@ -97,11 +99,18 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         axes: the vmap axes of ``(coefficients, disc, environment)``.
         settings: the solver settings (``t_end``, tolerances, ``max_steps``, …).
         lanes: number of lanes (throws in flight at once).
+        live: which throws to fly, shape (N,) (default: all).  The others are
+            never loaded into a lane: 0 steps, and their results are meaningless (the
+            padding of a sweep's last chunk).
 
     Returns:
         A :class:`BlockResult`.
     """
     n = y0s.shape[0]
+    live = jnp.ones(n, bool) if live is None else live
+    # The queue of throws: the live ones in order, then the rest, which no lane takes.
+    queue = jnp.argsort(~live, stable=True).astype(jnp.int32)
+    n_live = jnp.sum(live, dtype=jnp.int32)
     lanes = min(lanes, n)
     dtype = y0s.dtype
     solver = settings.diffrax_solver()
@@ -240,9 +249,9 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
                 "status": out["status"].at[where].set(status, mode="drop"),
                 "steps": out["steps"].at[where].set(lane.steps, mode="drop"),
             }
-            new_idx = jnp.where(done, ptr + jnp.cumsum(done, dtype=jnp.int32) - 1, idx)
+            position = ptr + jnp.cumsum(done, dtype=jnp.int32) - 1  # in the queue
             ptr = ptr + jnp.sum(done, dtype=jnp.int32)
-            source = jnp.clip(new_idx, 0, n - 1)
+            source = queue[jnp.clip(position, 0, n - 1)]
 
             def reload_few(which, lane):
                 return put(lane, which, take(fresh, source[jnp.minimum(which, lanes - 1)]))
@@ -256,13 +265,14 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
                 )
 
             lane = some_lanes(done, reload_few, reload_every, lane)
-            idx = jnp.where(done, jnp.where(new_idx < n, new_idx, -1), idx)
+            idx = jnp.where(done, jnp.where(position < n_live, source, -1), idx)
             return lane, idx, ptr, out
 
         lane, idx, ptr, out = jax.lax.cond(jnp.any(done), finish, lambda *a: a, lane, idx, ptr, out)
         return lane, idx, ptr, out, iterations + 1
 
-    first = jnp.arange(lanes, dtype=jnp.int32)
+    position = jnp.arange(lanes, dtype=jnp.int32)
+    first = jnp.where(position < n_live, queue[position], -1)
     out0 = {
         "t": jnp.zeros(n, dtype),
         "z": jnp.zeros((n, N_INTERNAL), dtype),
@@ -271,7 +281,13 @@ def fly_block(y0s, coefficients, disc, environment, axes, settings: SolveSetting
         "status": jnp.zeros(n, jnp.int32),
         "steps": jnp.zeros(n, jnp.int32),
     }
-    carry = (take(fresh, first), first, jnp.asarray(lanes, jnp.int32), out0, jnp.asarray(0))
+    carry = (
+        take(fresh, queue[position]),
+        first,
+        jnp.asarray(lanes, jnp.int32),
+        out0,
+        jnp.asarray(0),
+    )
     _, _, _, out, iterations = jax.lax.while_loop(cond, body, carry)
 
     status = jnp.where(invalid, Status.INVALID_INPUT, out["status"])

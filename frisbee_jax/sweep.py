@@ -7,8 +7,9 @@ of the release, the coefficients, the disc and the environment may be batched:
 a leaf with a leading axis (one more dimension than the unbatched field: scalars
 become vectors, a 12-state becomes (N, 12)) is swept, the others
 are shared.  The batch is cut into blocks of ``chunk_size`` throws; the last is
-padded with copies of the first throw, so every block has the same shape and
-nothing recompiles.  Each block is laid out over a 1-D device mesh (axis
+padded, so every block has the same shape and nothing recompiles, but the padding is
+never flown: its throws are spread evenly over the devices and only they are loaded
+into lanes.  Each block is laid out over a 1-D device mesh (axis
 ``"batch"``) and flown with ``shard_map``: every device runs its own engine loop
 over its slice, so the same code uses one CPU, all cores exposed as devices
 (``XLA_FLAGS=--xla_force_host_platform_device_count=N``, which the command line
@@ -75,8 +76,7 @@ class SweepResult(eqx.Module):
             status codes (index into ``STATUS_NAMES``).
         n_steps: attempted solver steps per throw, shape (N,).
         settings: the solver settings used (static).
-        lane_efficiency: useful lane-steps ÷ lane-steps executed (padding counted
-            as useful work) [-] (static).
+        lane_efficiency: useful lane-steps ÷ lane-steps executed [-] (static).
         n_devices: devices the chunks were sharded over (static).
         chunk_size: throws per chunk, a multiple of ``n_devices`` (static).
         n_chunks: number of chunks evaluated (static).
@@ -211,15 +211,15 @@ def _block_function(treedef, axes, settings, devices, lanes):
     model_axes = in_axes[1:]
     specs = jax.tree.map(lambda a: PartitionSpec("batch") if a == 0 else PartitionSpec(), in_axes)
 
-    def local(args):
+    def local(args, live):
         y0s, coefficients, disc, environment = args
-        return fly_block(y0s, coefficients, disc, environment, model_axes, settings, lanes)
+        return fly_block(y0s, coefficients, disc, environment, model_axes, settings, lanes, live)
 
     run = jax.jit(
         jax.shard_map(
             local,
             mesh=mesh,
-            in_specs=(specs,),
+            in_specs=(specs, PartitionSpec("batch")),
             out_specs=PartitionSpec("batch"),
             # diffrax's inner loops build carries from constants, which the
             # varying-axis check rejects; nothing here communicates across devices.
@@ -254,7 +254,8 @@ class SweepChunk(eqx.Module):
         n_steps: attempted solver steps per throw.
         start: index in the batch of the chunk's first throw (static).
         lane_steps: lane-iterations the chunk's engine loops executed (static).
-        padded_steps: attempted steps of every lane's throws, padding included (static).
+        padded_steps: attempted steps of the chunk's throws (the padding is not
+            flown: the useful lane-steps of the lane efficiency) (static).
     """
 
     outcomes: Outcomes
@@ -428,9 +429,9 @@ def sweep(
     try:
         for i in range(n_chunks):
             first = start + i * chunk
-            out = _fly_chunk(run, treedef, padded, batched, sharded, first, chunk, static)
-            parts.append(out)
             stop = min(first + chunk, n)
+            out = _fly_chunk(run, treedef, padded, batched, sharded, first, chunk, stop, static)
+            parts.append(out)
             if on_chunk is not None:
                 kept = slice(0, stop - first)
                 on_chunk(
@@ -483,25 +484,50 @@ def _block_tree():
 _BLOCK_TREE = _block_tree()
 
 
-def _fly_chunk(run, treedef, padded, batched, sharded, first: int, chunk: int, static):
-    """The engine's result for throws ``first … first + chunk − 1`` of the padded
-    batch, as NumPy arrays (gathered from every host).  In one process, through the
-    store of traced programs when the command line set one up (``_exported.py``): a
-    later ``frisbee sweep`` flies its chunks without tracing the engine."""
-    chunk_leaves = []
-    for x, b in zip(padded, batched, strict=True):
-        if b:
-            block = x[first : first + chunk]
-            chunk_leaves.append(
-                jax.make_array_from_callback(block.shape, sharded, lambda idx, blk=block: blk[idx])
-            )
-        else:
-            chunk_leaves.append(x)
-    args = jax.tree.unflatten(treedef, chunk_leaves)
+def _chunk_layout(live: int, chunk: int, n_dev: int):
+    """Where the ``live`` throws of a chunk go among its ``chunk`` slots: the
+    ``(rows, alive, slots)`` of a chunk that is only partly real (the last one, padded):
+    the throws spread evenly over the devices' equal slices, each slice's live slots
+    first (a device does not fly the rest), so that no device flies the padding while
+    another flies the throws.  ``rows``: the chunk row each slot holds; ``alive``: the
+    slots that are flown; ``slots``: the slot of each live throw, in order."""
+    local = chunk // n_dev
+    counts = np.full(n_dev, live // n_dev) + (np.arange(n_dev) < live % n_dev)
+    offsets = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    k = np.arange(local)
+    alive = (k[None, :] < counts[:, None]).reshape(-1)
+    rows = np.where(alive, (offsets[:, None] + k[None, :]).reshape(-1), 0)
+    return rows, alive, np.flatnonzero(alive)
+
+
+def _fly_chunk(run, treedef, padded, batched, sharded, first: int, chunk: int, stop: int,
+               static):  # fmt: skip
+    """The engine's result for throws ``first … stop − 1`` (a block of ``chunk`` slots of
+    the padded batch: ``stop − first`` of them real throws), as NumPy arrays in throw
+    order (gathered from every host).  In one process, through the store of traced
+    programs when the command line set one up (``_exported.py``): a later ``frisbee
+    sweep`` flies its chunks without tracing the engine."""
+    n_dev = len(sharded.mesh.devices.flat)
+    if stop - first == chunk:
+        rows, alive, slots = slice(first, first + chunk), np.ones(chunk, bool), None
+    else:
+        rows, alive, slots = _chunk_layout(stop - first, chunk, n_dev)
+        rows = first + rows
+
+    def on_devices(block):
+        return jax.make_array_from_callback(block.shape, sharded, lambda idx: block[idx])
+
+    chunk_leaves = [on_devices(x[rows]) if b else x for x, b in zip(padded, batched, strict=True)]
+    args, live = jax.tree.unflatten(treedef, chunk_leaves), on_devices(alive)
     if jax.process_count() > 1:
         from jax.experimental import multihost_utils
 
-        out = multihost_utils.process_allgather(run(args), tiled=True)
+        out = multihost_utils.process_allgather(run(args, live), tiled=True)
     else:
-        out = _exported.call("sweep.block", run, (args,), static, _BLOCK_TREE)
-    return jax.tree.map(np.asarray, out)
+        out = _exported.call("sweep.block", run, (args, live), static, _BLOCK_TREE)
+    out = jax.tree.map(np.asarray, out)
+    if slots is None:
+        return out
+    # Back to throw order, the padding slots dropped (each device's lane count stays).
+    return BlockResult(jax.tree.map(lambda x: x[slots], out.outcomes), out.n_steps[slots],
+                       out.lane_steps)  # fmt: skip

@@ -44,8 +44,8 @@ def test_sweep_equals_single_solves_and_marks_each_status(capsys):
     f["height"][2] = 300.0  # still in the air at t_end: not_landed
     f["spin"][4] = -3000.0  # a very fast spin: its nutation needs > 800 steps
     f["speed"][5] = np.nan  # invalid input
-    calls = []
-    result = fj.sweep(_batch(f), ULTRASTAR.coefficients, chunk_size=4,
+    calls, chunks = [], []
+    result = fj.sweep(_batch(f), ULTRASTAR.coefficients, chunk_size=4, on_chunk=chunks.append,
                       progress=lambda *a: calls.append(a), **SETTINGS)  # fmt: skip
     labels = result.labels
     assert labels[2] == "not_landed"
@@ -69,6 +69,21 @@ def test_sweep_equals_single_solves_and_marks_each_status(capsys):
     # The progress callable gets the throws done after each chunk; nothing is printed.
     assert calls == [(4, 7), (7, 7)]
     assert capsys.readouterr().err == ""
+    # The last chunk holds 3 throws and a padding slot, which is never flown: every
+    # step the chunk's lanes took was one of its throws'.
+    assert [len(c.n_steps) for c in chunks] == [4, 3]
+    for c in chunks:
+        assert c.padded_steps == int(np.sum(c.n_steps)) <= c.lane_steps
+
+
+def test_a_partial_chunk_is_spread_over_the_devices():
+    # 5 throws in a chunk of 8 slots on 2 devices: 3 on the first device's 4 slots,
+    # 2 on the second's, each slice's live slots first; every throw exactly once.
+    rows, alive, slots = sweep_mod._chunk_layout(5, 8, 2)
+    assert alive.tolist() == [True, True, True, False, True, True, False, False]
+    assert slots.tolist() == [0, 1, 2, 4, 5] and rows[slots].tolist() == [0, 1, 2, 3, 4]
+    rows, alive, slots = sweep_mod._chunk_layout(1, 4, 2)  # a device with nothing to fly
+    assert alive.tolist() == [True, False, False, False] and rows[slots].tolist() == [0]
 
 
 def test_chunks_as_they_finish_and_a_start_offset():
