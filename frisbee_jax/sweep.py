@@ -8,8 +8,8 @@ a leaf with a leading axis (one more dimension than the unbatched field: scalars
 become vectors, a 12-state becomes (N, 12)) is swept, the others
 are shared.  The batch is cut into blocks of ``chunk_size`` throws; the last is
 padded, so every block has the same shape and nothing recompiles, but the padding is
-never flown: its throws are spread evenly over the devices and only they are loaded
-into lanes.  Each block is laid out over a 1-D device mesh (axis
+never flown: the last block's throws are spread evenly over the devices, and only they
+are loaded into lanes.  Each block is laid out over a 1-D device mesh (axis
 ``"batch"``) and flown with ``shard_map``: every device runs its own engine loop
 over its slice, so the same code uses one CPU, all cores exposed as devices
 (``XLA_FLAGS=--xla_force_host_platform_device_count=N``, which the command line

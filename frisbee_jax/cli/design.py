@@ -68,8 +68,7 @@ _BUDGET_TEXT = wrap(
     f"{DEFAULT_STEPS}; it stops earlier once no start improves), --seed S for the starts and "
     f"the random search.  Every --prune-every K steps (default {DEFAULT_PRUNE_EVERY}; 0: never) "
     f"the worse half of the starts is dropped and no longer solved, down to {DEFAULT_PRUNE_TO} "
-    "starts: a "
-    "design solves about half the flights of all its starts to the end.  The first step "
+    "starts: a design solves about half the flights of all its starts to the end.  The first step "
     "compiles the forward-mode solve: about a minute on two cores; a later run takes it "
     "from the cache.",
     indent=0,
