@@ -409,8 +409,8 @@ def sweep(
     n_chunks = math.ceil((n - start) / chunk)
 
     axes = tuple(0 if b else None for b in batched)
-    run, mesh = _block_function(treedef, axes, settings, devices, lanes)
-    static = (axes, settings, devices, lanes)
+    static = (axes, settings, devices, lanes)  # with treedef, what the engine's program is
+    run, mesh = _block_function(treedef, *static)
     sharded = NamedSharding(mesh, PartitionSpec("batch"))
     replicated = NamedSharding(mesh, PartitionSpec())
 
