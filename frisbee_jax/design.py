@@ -8,9 +8,10 @@ lives in bounds [lo, hi] through the smooth reparametrisation
 so the optimiser works on unconstrained z and a bound is approached smoothly,
 never by clipping a gradient to zero.  Fixed fields keep their values exactly.
 
-:func:`design_throw` runs several random starts in one jitted optax update step
-(the live starts' flights solved one after another in a ``while_loop``, the
-optimiser's update vmapped), each start minimising ``objective.loss``.  A start
+:func:`design_throw` runs several random starts, each minimising
+``objective.loss`` by jitted optax update steps: one compiled step of one start (its
+flight, the loss and gradient, the update), which a pool of threads runs for the
+live starts, as many at the same time as there are cores (``workers``).  A start
 whose flight fails (did not land, hit a solver limit, or produced a non-finite
 loss or gradient) is frozen at its last valid point and marked: the point that
 failed is never reported; the best landed point it reached before may be.
@@ -37,8 +38,10 @@ nose and roll within ±0.8 rad, spin −150 to 150 rad/s (either hand), release
 height 0.5–2 m.
 """
 
+import concurrent.futures
 import functools
 import math
+import os
 import time
 import warnings
 from typing import NamedTuple
@@ -299,6 +302,7 @@ def design_throw(
     settings: SolveSettings | None = None,
     random_search: bool = True,
     progress=False,
+    workers: int | None = None,
     **overrides,
 ) -> DesignResult:
     """Designs a release that minimises ``objective.loss`` by multi-start gradient descent.
@@ -310,7 +314,7 @@ def design_throw(
         fixed: ``{field: value}`` held fixed; other non-free fields take the
             :class:`~frisbee_jax.Throw` defaults.
         bounds: ``{field: (lo, hi)}`` overriding :data:`DEFAULT_BOUNDS`.
-        starts: number of random starts optimised together (one compiled step).
+        starts: number of random starts (each step of each is the same compiled program).
         steps: step budget.
         optimizer: any optax gradient transformation; default Adam (b2 = 0.9) with
             a cosine decay of ``learning_rate`` (in the unconstrained z) to 5 % of it
@@ -342,10 +346,14 @@ def design_throw(
         progress: ``False`` (the default) for silence, ``True`` for a progress bar on
             stderr (steps done, the objective's best value, the time left of the step
             budget), or a callable ``progress(step, best_loss)`` called after each step.
+        workers: how many threads solve the starts' flights at the same time (and the
+            random search's chunks); default: the CPU cores this process may run on,
+            at most ``starts``.  Each start's flights are the same computation
+            whatever the number, so the result does not depend on it.
 
     Raises:
         ValueError: for unknown fields, a field both free and fixed, bad bounds,
-            ``starts`` or ``steps`` below 1.
+            ``starts``, ``steps`` or ``workers`` below 1.
     """
     start_time = time.perf_counter()
     disc = Disc() if disc is None else disc
@@ -362,6 +370,8 @@ def design_throw(
     for name, n in counts:
         if not (isinstance(n, int | np.integer) and n >= 1):
             raise ValueError(f"{name} must be a positive integer, got {n!r}")
+    if not (workers is None or (isinstance(workers, int | np.integer) and workers >= 1)):
+        raise ValueError(f"workers must be a positive integer or None, got {workers!r}")
     if not (
         prune_every is None or (isinstance(prune_every, int | np.integer) and prune_every >= 1)
     ):
@@ -387,33 +397,41 @@ def design_throw(
 
     rng = np.random.default_rng(seed)
     u = rng.uniform(0.1, 0.9, size=(starts, len(free)))
-    z = jnp.asarray(np.log(u / (1 - u)), dtype)
-    opt_state = jax.vmap(optimizer.init)(z)
-    if default_optimizer:  # the learning rate in the state: the dtype of the model, per start
-        opt_state = _with_learning_rate(opt_state, jnp.full((starts,), schedule(0), dtype))
-    best_loss = jnp.full((starts,), jnp.inf, dtype)
-    best_z = z
+    z0 = np.log(u / (1 - u)).astype(dtype)
+    # Each start's state as arrays of its own (the step is compiled for one start).
+    z = [jnp.asarray(z0[k]) for k in range(starts)]
+    opt_state = [optimizer.init(zk) for zk in z]
+    if default_optimizer:  # the learning rate in the state, in the dtype of the model
+        lr0 = jnp.asarray(schedule(0), dtype)
+        opt_state = [_with_learning_rate(state, lr0) for state in opt_state]
+    best_loss = [jnp.asarray(np.inf, dtype)] * starts
+    best_z = list(z)
+    bl = np.full(starts, np.inf)  # the best losses, on the host
     alive = np.ones(starts, bool)  # the starts the next step solves
     frozen_status = [None] * starts
     history, recent = [], []
     stopped = f"step budget: {steps} steps"
     show = _Progress(progress, steps, objective)
+    pool = _Workers(_worker_count(workers, starts))
     n_taken = flights = 0
     try:
         for i in range(steps):
             lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
-            z, opt_state, best_loss, best_z, ok, status = run_step(
-                z, opt_state, best_loss, best_z, jnp.asarray(alive), lr, model
-            )
-            n_taken = i + 1
-            flights += int(alive.sum())
-            ok_np, status_np = np.array(ok), np.asarray(status)
-            for k in range(starts):
-                if frozen_status[k] is None and not ok_np[k]:
-                    code = int(status_np[k])
+            live = [int(k) for k in np.flatnonzero(alive)]
+
+            def one_step(k, lr=lr):
+                return run_step(z[k], opt_state[k], best_loss[k], best_z[k], lr, model)
+
+            ok_np = np.zeros(starts, bool)
+            for k, out in zip(live, pool.map("step", one_step, live), strict=True):
+                z[k], opt_state[k], best_loss[k], best_z[k], ok, status = out
+                ok_np[k], bl[k] = bool(ok), float(best_loss[k])
+                if not ok_np[k] and frozen_status[k] is None:
+                    code = int(status)
                     why = "non-finite loss or gradient" if code == LANDED else None
                     frozen_status[k] = why or outcome_status_label(code)
-            bl = np.asarray(best_loss)
+            n_taken = i + 1
+            flights += len(live)
             history.append(_best(bl))
             show(i + 1, history[-1])
             if not ok_np.any():
@@ -426,23 +444,22 @@ def design_throw(
             recent.append(bl.copy())
             if len(recent) > patience:
                 old = recent.pop(0)
-                live = ok_np & np.isfinite(bl)
-                gains = (old[live] - bl[live]) / np.maximum(np.abs(bl[live]), 1e-12)
-                if live.any() and np.all(np.where(np.isfinite(gains), gains, np.inf) <= tol):
+                live_ok = ok_np & np.isfinite(bl)
+                gains = (old[live_ok] - bl[live_ok]) / np.maximum(np.abs(bl[live_ok]), 1e-12)
+                if live_ok.any() and np.all(np.where(np.isfinite(gains), gains, np.inf) <= tol):
                     stopped = (
                         f"converged: no start improved its best loss by more than {tol:g} "
                         f"(relative) over the last {patience} steps"
                     )
                     break
-
+        rs = None
+        if random_search:
+            rs = _random_search(evaluate, model, free, fixed, bounds, flights, seed, starts, pool)
     finally:
         show.close()
-    bl = np.asarray(best_loss)
+        pool.close()
     start_status = [s if s is not None else "ok" for s in frozen_status]
     valid = np.isfinite(bl)
-    rs = None
-    if random_search:
-        rs = _random_search(evaluate, model, free, fixed, bounds, flights, seed, starts)
     if rs is not None:  # the random search's best as a Module (its Throw was checked)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -462,11 +479,11 @@ def design_throw(
     k = int(np.argmin(np.where(valid, bl, np.inf)))
     # From here on in NumPy where it can be: each JAX operation on a concrete array is
     # a small program of its own (about 40 ms each from the command line's cache).
-    z_best = np.asarray(best_z)[k]
+    z_best = np.asarray(best_z[k])
     throw = _make_throw(z_best, free, fixed, lo, hi, xp=np)
     # The optimum re-simulated by the evaluation program (the same solve as
     # simulate with these settings: no compilation of its own).
-    losses, values, trajs = evaluate(jnp.asarray(np.broadcast_to(z_best, best_z.shape)), model)
+    losses, values, trajs = evaluate(jnp.asarray(np.broadcast_to(z_best, z0.shape)), model)
     traj = jax.tree.map(lambda x: np.asarray(x)[0], trajs)
     y0, outcome = _release_outcomes(throw, traj)
     y0 = np.asarray(y0)
@@ -514,7 +531,7 @@ def _pruned(best_loss, alive, prune_to: int) -> list[int]:
     return [int(k) for k in ranked[max((len(ranked) + 1) // 2, prune_to) :]]
 
 
-def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk):
+def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk, pool):
     """Best of ``n`` uniformly random releases in the bounds (same simulations)."""
     rng = np.random.default_rng(seed + 1)
     u = rng.uniform(1e-6, 1 - 1e-6, size=(n, len(free)))
@@ -523,11 +540,13 @@ def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk):
     size = chunk
     pad = (-n) % size
     zs_p = np.concatenate([zs, np.repeat(zs[:1], pad, axis=0)])
-    losses, values = [], []
-    for i in range(0, n + pad, size):
+
+    def chunk_of(i):
         lo, va, _ = evaluate(jnp.asarray(zs_p[i : i + size]), model)
-        losses.append(np.asarray(lo))
-        values.append(np.asarray(va))
+        return np.asarray(lo), np.asarray(va)
+
+    done = pool.map("evaluate", chunk_of, range(0, n + pad, size))
+    losses, values = [lo for lo, _ in done], [va for _, va in done]
     losses = np.concatenate(losses)[:n]
     values = np.concatenate(values)[:n]
     if not np.isfinite(losses).any():
@@ -587,12 +606,12 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     else:
         value_and_grad = jax.value_and_grad(loss_fn, has_aux=True)
 
-    def update(z, opt_state, best_loss, best_z, alive, lr, loss, status, grad):
+    def step(z, opt_state, best_loss, best_z, lr, model):
+        """One optax step of one start: its flight, the loss and gradient, the update."""
+        (loss, status), grad = value_and_grad(z, model)
         if default_optimizer:
-            opt_state = opt_state._replace(
-                hyperparams={**opt_state.hyperparams, "learning_rate": lr}
-            )
-        ok = alive & (status == LANDED) & jnp.isfinite(loss) & jnp.all(jnp.isfinite(grad))
+            opt_state = _with_learning_rate(opt_state, lr)
+        ok = (status == LANDED) & jnp.isfinite(loss) & jnp.all(jnp.isfinite(grad))
         grad = jnp.where(ok, grad, 0.0)
         # optax's Adam raises its betas to the int32 step count (``b1 ** count``), a
         # promotion that JAX's strict mode refuses: the optimizer runs under standard.
@@ -618,39 +637,12 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
         value = jnp.where(ok, objective.value(traj, y0), jnp.nan)
         return jnp.where(ok, loss, jnp.inf), value, traj
 
-    # The starts' flights are solved one after another (a loop), not vmapped: a
-    # vmapped solve runs every start to the step count of its slowest, and the
-    # starts of a design differ by up to 10x in solver steps (a slow, spinless
-    # release against a fast, spinning one).  Measured on 8 default starts: 2.5-3x
-    # faster a step, and half the compilation time (design/decisions.md D15c).
-    # The optimiser's update, which is cheap and the same for every start, is vmapped.
-    # A start that is no longer alive (failed or pruned) is not solved at all: a
-    # while_loop runs over the live starts only (gathered first), so pruning starts
-    # makes the steps cheaper.  (Each flight under lax.cond on its start being alive
-    # instead made every step 1.85x slower, 280 against 150 ms for 8 live starts.)
-    def values_and_grads(z, alive, model):
-        order = jnp.argsort(~alive, stable=True)  # the live starts first
-
-        def body(carry):
-            i, loss, status, grad = carry
-            k = order[i]
-            (loss_k, status_k), grad_k = value_and_grad(z[k], model)
-            return (i + 1, loss.at[k].set(loss_k), status.at[k].set(status_k),
-                    grad.at[k].set(grad_k))  # fmt: skip
-
-        n = z.shape[0]
-        start = (jnp.zeros((), jnp.int32), jnp.zeros(n, z.dtype),
-                 jnp.full(n, int(LANDED), jnp.int32), jnp.zeros_like(z))  # fmt: skip
-        live = jnp.sum(alive, dtype=jnp.int32)
-        _, loss, status, grad = jax.lax.while_loop(lambda c: c[0] < live, body, start)
-        return (loss, status), grad
-
-    def step(z, opt_state, best_loss, best_z, alive, lr, model):
-        (loss, status), grad = values_and_grads(z, alive, model)
-        return jax.vmap(update, in_axes=(0, 0, 0, 0, 0, None, 0, 0, 0))(
-            z, opt_state, best_loss, best_z, alive, lr, loss, status, grad
-        )
-
+    # A step is compiled for one start, and the live starts are solved by a pool of
+    # threads (_Workers), one start per call: not vmapped, because a vmapped solve
+    # runs every start to the step count of its slowest, and the starts of a design
+    # differ by up to 10x in solver steps (D15c); not one program looping over the
+    # starts, because the threads run the calls of one compiled program at the same
+    # time, one per core (D22).  A pruned or failed start is not solved at all.
     def evaluate_all(z, model):
         return jax.lax.map(lambda zi: evaluate(zi, model), z)
 
@@ -663,15 +655,57 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     leaf = jax.tree.structure(0)
     evaluated = jax.tree_util.treedef_tuple((leaf, leaf, _trajectory_tree()))
 
-    def run_step(z, opt_state, best_loss, best_z, alive, lr, model):
-        args = (z, opt_state, best_loss, best_z, alive, lr, model)
-        out = jax.tree.structure((z, opt_state, best_loss, best_z, alive, alive))
+    def run_step(z, opt_state, best_loss, best_z, lr, model):
+        args = (z, opt_state, best_loss, best_z, lr, model)
+        out = jax.tree.structure((z, opt_state, best_loss, best_z, lr, lr))
         return _exported.call("design.step", step, args, key, out)
 
     def run_evaluate(z, model):
         return _exported.call("design.evaluate", evaluate_all, (z, model), key, evaluated)
 
     return run_step, run_evaluate
+
+
+def _worker_count(workers: int | None, starts: int) -> int:
+    """``workers``, or the CPU cores this process may run on; at most ``starts``."""
+    if workers is None:
+        try:
+            workers = len(os.sched_getaffinity(0))
+        except AttributeError:  # not on Linux
+            workers = os.cpu_count() or 1
+    return max(1, min(int(workers), starts))
+
+
+class _Workers:
+    """Calls of compiled programs on a pool of threads, one call per thread at a time.
+
+    XLA releases Python's lock while a program runs, so the threads' calls run at the
+    same time, on as many cores (measured: two starts' forward-mode steps on two
+    threads take the time of one, where one thread's asynchronous dispatches of the
+    same calls run one after another: design/decisions.md D22).  The first call of
+    each program runs alone on the calling thread, so that it is traced and compiled
+    once, before any thread calls it.
+    """
+
+    def __init__(self, n: int):
+        self._pool = concurrent.futures.ThreadPoolExecutor(n) if n > 1 else None
+        self._warm: set[str] = set()
+
+    def map(self, name: str, fn, items) -> list:
+        """``[fn(x) for x in items]``, in order; ``name`` names the program ``fn`` runs."""
+        items = list(items)
+        if self._pool is None or not items:
+            return [fn(x) for x in items]
+        first = []
+        if name not in self._warm:
+            first, items = [fn(items[0])], items[1:]
+            self._warm.add(name)
+        return first + list(self._pool.map(fn, items))
+
+    def close(self) -> None:
+        """Waits for the calls under way (at most one per thread), drops the rest."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 class _Progress:

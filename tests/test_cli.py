@@ -100,6 +100,32 @@ def test_output_paths_are_checked_before_any_work(tmp_path, capsys, args, fragme
     assert_one_error_line(capsys.readouterr().err, fragment.format(tmp=tmp_path))
 
 
+_INLINE_CHECK = """
+import sys
+import frisbee_jax.cli as cli
+from jax._src import xla_bridge
+set_inline = cli._run_programs_inline
+
+def checked():
+    set_inline()
+    print("backend started before:", bool(xla_bridge._backends))
+    print("inline:", not xla_bridge._CPU_ENABLE_ASYNC_DISPATCH.value)
+
+cli._run_programs_inline = checked
+sys.argv = ["frisbee", "discs"]
+sys.exit(cli.main())
+"""
+
+
+def test_the_command_line_runs_programs_inline():
+    """A command runs its compiled programs on the calling thread (JAX's asynchronous
+    CPU dispatch off, D22), set before JAX's backend starts, when it still counts."""
+    out = subprocess.run([sys.executable, "-c", _INLINE_CHECK], capture_output=True,
+                         text=True, timeout=120)  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    assert "backend started before: False" in out.stdout and "inline: True" in out.stdout
+
+
 def test_xla_flags_per_command():
     """A sweep gets one host device per core; every other command compiles with XLA's
     loop emitter (design/decisions.md, D18); flags the user set are kept and win."""

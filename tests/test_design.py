@@ -147,12 +147,53 @@ def test_bad_design_setups():
         fj.design_throw(fj.Range(), c, free=("speed",), steps=0)
     with pytest.raises(ValueError, match="starts must be a positive integer, got 2.5"):
         fj.design_throw(fj.Range(), c, free=("speed",), starts=2.5)
+    with pytest.raises(ValueError, match="workers must be a positive integer or None, got 0"):
+        fj.design_throw(fj.Range(), c, free=("speed",), workers=0)
     with pytest.raises(ValueError, match="direction must be 'left' or 'right'"):
         fj.Curve("up")
     with pytest.raises(ValueError, match="radius must be positive"):
         fj.Hover(1.0, 2.0, 0.0)
     with pytest.raises(ValueError, match="unknown outcome 'distance'"):
         fj.Constraint("distance", upper=3.0)
+
+
+def test_the_starts_on_threads_give_the_same_design():
+    # Each start's steps are calls of the same one-start program, whichever thread
+    # makes them: one thread or three give the same design, bit for bit, pruning and
+    # the random search (run on the same threads) included.
+    one = _design(10.0, steps=7, prune_every=3, prune_to=1, tol=0.0, workers=1)
+    three = _design(10.0, steps=7, prune_every=3, prune_to=1, tol=0.0, workers=3)
+    np.testing.assert_array_equal(one.history, three.history)
+    np.testing.assert_array_equal(one.start_losses, three.start_losses)
+    assert one.throw == three.throw and one.start_status == three.start_status
+    rs1, rs3 = one.random_search_best, three.random_search_best
+    assert (rs1.n, float(rs1.loss), rs1.throw) == (rs3.n, float(rs3.loss), rs3.throw)
+
+
+def test_the_pool_runs_in_order_and_each_program_alone_first():
+    import threading
+
+    from frisbee_jax.design import _worker_count, _Workers
+
+    main = threading.get_ident()
+    calls = []
+
+    def record(x):
+        calls.append((x, threading.get_ident() == main))
+        return 10 * x
+
+    pool = _Workers(3)
+    try:
+        assert pool.map("a", record, range(6)) == [0, 10, 20, 30, 40, 50]
+        # The first call of program "a" ran alone, on the calling thread; the rest on
+        # the pool's threads, and so do the calls of a program already called.
+        assert calls[0] == (0, True) and all(not on_main for _, on_main in calls[1:])
+        calls.clear()
+        assert pool.map("a", record, [7, 8]) == [70, 80] and not any(m for _, m in calls)
+        assert pool.map("b", record, []) == []
+    finally:
+        pool.close()
+    assert _worker_count(None, 1) == 1 and _worker_count(8, 3) == 3 and _worker_count(2, 8) == 2
 
 
 def test_new_values_reuse_the_compiled_step(caplog):

@@ -132,6 +132,20 @@ def _xla_flags(command: str | None, flags: str, cores: int) -> str:
     return flags if flag in flags else f"{flags} {flag}={value}".strip()
 
 
+def _run_programs_inline() -> None:
+    """Each compiled single-device program runs on the thread that calls it (JAX's
+    ``jax_cpu_enable_async_dispatch`` off; JAX reads it when its CPU backend starts, so
+    this is called before anything runs).  A design solves its starts on several threads
+    (``design_throw(workers=...)``), and their calls run side by side only this way:
+    dispatched asynchronously, two threads' design steps ran at 1.25x the speed of
+    one thread, inline at 2x (design/decisions.md D22).  Nothing else changes: a
+    single call waits for its result either way, and a sweep's programs span several
+    devices, which the setting does not touch."""
+    import jax
+
+    jax.config.update("jax_cpu_enable_async_dispatch", False)
+
+
 def _cores() -> int:
     """The cores this process may run on."""
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
@@ -156,6 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         if entry_point:
             from ._cache import enable_compilation_cache
 
+            _run_programs_inline()
             enable_compilation_cache()
         enable_float64()
         return args.run(args)
