@@ -2,8 +2,12 @@
 
 :mod:`frisbee_jax.settings` builds its :class:`~frisbee_jax.SolveSettings` defaults
 (``ACCURATE``, ``THROUGHPUT``) from these, and the command line reads them here too,
-without importing JAX (so that ``frisbee --help`` stays instant).
+without importing JAX (so that ``frisbee --help`` stays instant).  :func:`cores`, the
+default of the parallel work (a sweep's host devices, a design's threads), lives here
+for the same reason.
 """
+
+import os
 
 ACCURATE = {
     "solver": "tsit5",
@@ -31,3 +35,13 @@ PRUNING = {"prune_every": 10, "prune_to": 3}
 """A design's successive halving of its starts (``design_throw``, ``frisbee design``):
 every 10 steps the worse half of the live starts is dropped, never below 3 (chosen by
 replaying recorded designs, design/decisions.md D21)."""
+
+
+def cores() -> int:
+    """The CPU cores this process may run on (its affinity where the system has one):
+    the command line's host devices for a sweep, a design's threads."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        n = os.cpu_count()
+    return n or 1

@@ -41,7 +41,6 @@ height 0.5–2 m.
 import concurrent.futures
 import functools
 import math
-import os
 import time
 import warnings
 from typing import NamedTuple
@@ -668,12 +667,7 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
 
 def _worker_count(workers: int | None, starts: int) -> int:
     """``workers``, or the CPU cores this process may run on; at most ``starts``."""
-    if workers is None:
-        try:
-            workers = len(os.sched_getaffinity(0))
-        except AttributeError:  # not on Linux
-            workers = os.cpu_count() or 1
-    return max(1, min(int(workers), starts))
+    return max(1, min(int(_defaults.cores() if workers is None else workers), starts))
 
 
 class _Workers:

@@ -22,7 +22,7 @@ import importlib
 import os
 import sys
 
-from .. import __version__
+from .. import __version__, _defaults
 from ._common import (
     PROG,
     CLIError,
@@ -146,12 +146,6 @@ def _run_programs_inline() -> None:
     jax.config.update("jax_cpu_enable_async_dispatch", False)
 
 
-def _cores() -> int:
-    """The cores this process may run on."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return cores or 1
-
-
 def main(argv: list[str] | None = None) -> int:
     """Runs the ``frisbee`` command line; returns the exit status."""
     entry_point = argv is None
@@ -160,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
         _equinox_checks_to_nan()  # before a command module can import equinox
         if "jax" not in sys.modules:  # XLA reads its flags once, when JAX starts
             os.environ["XLA_FLAGS"] = _xla_flags(
-                _command(argv), os.environ.get("XLA_FLAGS", ""), _cores()
+                _command(argv), os.environ.get("XLA_FLAGS", ""), _defaults.cores()
             )
     try:
         argv = glue_negative_values(argv)
