@@ -137,7 +137,7 @@ def _run_programs_inline() -> None:
     ``jax_cpu_enable_async_dispatch`` off; JAX reads it when its CPU backend starts, so
     this is called before anything runs).  A design solves its starts on several threads
     (``design_throw(workers=...)``), and their calls run side by side only this way:
-    dispatched asynchronously, two threads' design steps ran at 1.25x the speed of
+    dispatched asynchronously, two threads' design steps ran at 1.4x the speed of
     one thread, inline at 2x (design/decisions.md D22).  Nothing else changes: a
     single call waits for its result either way, and a sweep's programs span several
     devices, which the setting does not touch."""
