@@ -19,8 +19,15 @@ solves and run each once.  XLA's CPU fusion emitters compile these programs 1.5-
 slower than its older loop emitter, so the suite (and every child process, through
 ``XLA_FLAGS``) runs with ``--xla_cpu_use_fusion_emitters=false``; measured on
 tests/test_simulation.py and tests/test_wind.py from an empty cache, 224 s and
-194 s against 323 s and 364 s (interleaved runs, load about 5).  The numbers
-agree to round-off (the suite's tolerances are unchanged).
+194 s against 323 s and 364 s (interleaved runs, load about 5).  It also compiles
+with LLVM's optimisation level 0 (``--xla_backend_optimization_level=0``): a
+program's XLA compile takes a third less (the landing solve: 2.6-2.8 s against
+4.0-4.4 s) and runs about 1.4x slower (11-13 ms against 8 ms), and the suite spends
+far more time compiling than running; measured from an empty cache on an idle
+machine, ``-m "not slow"`` took 145-148 s against 172 s and the whole suite 310 s
+against 344 s.  The numbers agree to round-off (the suite's tolerances are
+unchanged; the two checks that compared two programs bit for bit compare them to
+1e-13).
 """
 
 import os
@@ -34,9 +41,10 @@ os.environ.setdefault(
     str(Path(__file__).resolve().parent.parent / ".pytest_cache" / "jax"),
 )
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.2")
-COMPILE_FLAG = "--xla_cpu_use_fusion_emitters"
-if COMPILE_FLAG not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {COMPILE_FLAG}=false".strip()
+COMPILE_FLAGS = {"--xla_cpu_use_fusion_emitters": "false", "--xla_backend_optimization_level": "0"}
+for _flag, _value in COMPILE_FLAGS.items():
+    if _flag not in os.environ.get("XLA_FLAGS", ""):
+        os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {_flag}={_value}".strip()
 
 import jax  # noqa: E402  (after the environment above: JAX reads it on import)
 

@@ -119,7 +119,10 @@ def test_pruning_drops_the_worse_half_and_keeps_the_survivor_exact():
     # as it does without pruning.
     k = status.index("ok")
     assert np.all(full.start_losses <= losses)
-    assert losses[k] == full.start_losses[k] and pruned.loss == losses[k] == min(losses)
+    assert losses[k] == full.start_losses[k] and losses[k] == min(losses)
+    # The result's loss is the evaluation program's flight of the same throw: equal to
+    # round-off (XLA may contract the arithmetic of two programs differently).
+    assert float(pruned.loss) == pytest.approx(losses[k], rel=1e-13)
     # The random search has as many flights as the descent solved: 4*3 + 2*3 + 1*2.
     assert pruned.random_search_best.n == _flights(pruned) == 20
     assert full.random_search_best.n == 4 * 8 and full.start_status == ("ok",) * 4

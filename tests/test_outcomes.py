@@ -19,7 +19,9 @@ def test_outcome_definitions():
     traj = fj.simulate(THROW.to_state(), ULTRASTAR.coefficients, dt=0.02, rtol=1e-10, atol=1e-10)
     rows = traj.rows()
     assert o.status_label == "landed" and bool(o.landed)
-    assert float(o.t_land) == float(traj.t_final) == float(o.time_aloft)
+    # Two programs (XLA may contract their arithmetic differently): equal to round-off.
+    assert float(o.t_land) == float(o.time_aloft)
+    assert float(o.t_land) == pytest.approx(float(traj.t_final), rel=1e-13)
     assert float(o.x_land) == pytest.approx(rows[-1, 1], abs=1e-9)
     assert float(o.range) == pytest.approx(np.hypot(rows[-1, 1], rows[-1, 2]), abs=1e-9)
     # The Hermite-refined maximum on the 20 ms grid vs a 0.06 ms grid around the top
