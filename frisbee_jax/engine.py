@@ -31,12 +31,10 @@ blocks and shards each block over devices; this module flies one block on one
 device.
 """
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
-from diffrax._term import WrapTerm  # private: to step exactly as diffeqsolve does
 
 from .dynamics import N_INTERNAL, Z_HEIGHT, Z_VX, Z_VXY, Z_VY, Z_VZ, Z_XY, vector_field
 from .outcomes import OUTCOME_NAMES, Outcomes, heading_turn, hermite_max, release_outcomes
@@ -106,6 +104,10 @@ def fly_block(
     Returns:
         A :class:`BlockResult`.
     """
+    # Imported here, not at the top: a stored block program runs without diffrax (0.2 s).
+    import diffrax
+    from diffrax._term import WrapTerm  # private: to step exactly as diffeqsolve does
+
     n = y0s.shape[0]
     live = jnp.ones(n, bool) if live is None else live
     # The queue of throws: the live ones in order, then the rest, which no lane takes.

@@ -26,7 +26,6 @@ A throw that has not landed by ``t_end`` keeps finite outcomes evaluated at
 status.  Never mix them with landed throws: check :attr:`Outcomes.landed`.
 """
 
-import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -231,6 +230,8 @@ def _summary(t, z, model):
 
 @eqx.filter_jit
 def _solve_outcomes(y0, coefficients, disc, environment, t_end, settings, root_tol):
+    import diffrax  # here, not at the top: a stored program runs without it (0.2 s)
+
     invalid, z0, model, t_end = prepare(y0, coefficients, disc, environment, t_end, True)
     saveat = diffrax.SaveAt(
         subs=[diffrax.SubSaveAt(steps=True, fn=_summary), diffrax.SubSaveAt(t1=True)]

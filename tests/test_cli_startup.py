@@ -84,6 +84,19 @@ def test_help_of_every_command_imports_no_jax():
     assert report == expected  # [exit code, *heavy modules loaded so far]
 
 
+def test_the_modules_of_stored_programs_import_no_solver_library():
+    # A warm command runs its stored programs (frisbee_jax/_exported.py) without tracing;
+    # diffrax (0.2 s of imports) is imported only where a solve is traced.
+    proc = _python("""
+        import sys
+        import frisbee_jax.design, frisbee_jax.engine, frisbee_jax.outcomes
+        import frisbee_jax.sensitivity, frisbee_jax.simulation, frisbee_jax.sweep
+        print(sorted(m for m in ("diffrax", "optimistix", "lineax") if m in sys.modules))
+    """)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "[]"
+
+
 @pytest.mark.parametrize(
     "command",
     [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="imports at module level"))
