@@ -10,8 +10,9 @@ export MPLBACKEND=Agg PYTHONUNBUFFERED=1
 declare -A CMD=(
   [engine]="benchmarks/bench_engine.py"
   [startup]="benchmarks/bench_startup.py"
+  [gradients]="benchmarks/bench_gradients.py"
 )
-ORDER=(engine startup)
+ORDER=(engine startup gradients)
 [ $# -gt 0 ] && ORDER=("$@")
 for name in "${ORDER[@]}"; do
   echo "=== $name: ${CMD[$name]}"
