@@ -127,16 +127,18 @@ def test_the_command_line_runs_programs_inline():
 
 
 def test_xla_flags_per_command():
-    """A sweep gets one host device per core; every other command compiles with XLA's
-    loop emitter (design/decisions.md, D18); flags the user set are kept and win."""
+    """Every command compiles with XLA's loop emitter (design/decisions.md, D18 and D23);
+    a sweep also gets one host device per core; flags the user set are kept and win."""
     from frisbee_jax.cli import _xla_flags
 
-    assert _xla_flags("sweep", "", 4) == "--xla_force_host_platform_device_count=4"
-    assert _xla_flags("sweep", "", 0) == "--xla_force_host_platform_device_count=1"
+    loop = "--xla_cpu_use_fusion_emitters=false"
+    assert _xla_flags("sweep", "", 4) == f"{loop} --xla_force_host_platform_device_count=4"
+    assert _xla_flags("sweep", "", 0) == f"{loop} --xla_force_host_platform_device_count=1"
     user = "--xla_force_host_platform_device_count=2"
-    assert _xla_flags("sweep", user, 8) == user
+    assert _xla_flags("sweep", user, 8) == f"{user} {loop}"
+    fused = "--xla_cpu_use_fusion_emitters=true"
+    assert _xla_flags("sweep", fused, 3) == f"{fused} --xla_force_host_platform_device_count=3"
     for command in ("simulate", "design", "fit", "demo", None):
-        assert _xla_flags(command, "", 4) == "--xla_cpu_use_fusion_emitters=false"
-        assert _xla_flags(command, "--a=1", 4) == "--a=1 --xla_cpu_use_fusion_emitters=false"
-        kept = "--xla_cpu_use_fusion_emitters=true"
-        assert _xla_flags(command, kept, 4) == kept
+        assert _xla_flags(command, "", 4) == loop
+        assert _xla_flags(command, "--a=1", 4) == f"--a=1 {loop}"
+        assert _xla_flags(command, fused, 4) == fused

@@ -115,21 +115,24 @@ def _xla_flags(command: str | None, flags: str, cores: int) -> str:
     """``XLA_FLAGS`` for ``command``, set before JAX starts (flags already in ``flags``
     win; ``cores``: the cores this process may run on).
 
+    - Every command compiles with XLA's CPU loop emitter
+      (``--xla_cpu_use_fusion_emitters=false``).  The one-throw commands compile a few
+      solves and run each once or a few hundred times, so XLA's compile time is most
+      of their wall time, and the loop emitter compiles these programs about 1.6x
+      faster than the fusion emitters (design/decisions.md, D18).  The sweep engine's
+      program also *runs* faster with it: a warm 20,000-throw ``frisbee sweep`` took
+      8.6-8.9 s against 10.7-12.0 s, a cold one 12.9 s against 17.3 s (D23).
     - ``sweep`` shards its blocks over ``jax.devices()``; on a CPU host JAX shows one
       device unless told otherwise before it starts, so the sweep would use one
       core: expose one host device per core.
-    - Every other command compiles a few solves and runs each once or a few hundred
-      times, so XLA's compile time is most of its wall time: compile with XLA's CPU
-      loop emitter (``--xla_cpu_use_fusion_emitters=false``), which compiles these
-      programs about 1.6x faster than the fusion emitters and runs them about 25 %
-      slower (design/decisions.md, D18).  A sweep runs thousands of throws through
-      one program, so it keeps the fusion emitters.
     """
+    wanted = {"--xla_cpu_use_fusion_emitters": "false"}
     if command == "sweep":
-        flag, value = "--xla_force_host_platform_device_count", max(1, cores)
-    else:
-        flag, value = "--xla_cpu_use_fusion_emitters", "false"
-    return flags if flag in flags else f"{flags} {flag}={value}".strip()
+        wanted["--xla_force_host_platform_device_count"] = max(1, cores)
+    for flag, value in wanted.items():
+        if flag not in flags:
+            flags = f"{flags} {flag}={value}".strip()
+    return flags
 
 
 def _run_programs_inline() -> None:
