@@ -51,10 +51,11 @@ T_END = THROUGHPUT["t_end"]  # [s]
 DEFAULT_TOL = THROUGHPUT["rtol"]  # sweep's: looser than simulate's 1e-8, for throughput
 MAX_THROWS = 10_000_000
 # Throws per compiled call and device: about 0.6 s of work on a quiet core (~1,600
-# throws/s with the loop emitter, D23), a few seconds on a slow shared one, so that the progress moves and an interrupted sweep loses little;
-# with 64 lanes, 16 throws a lane, so the lanes idle little at the end of a chunk.  On
-# the benchmark's 20,000 throws, two devices: 5.7-6.0 s and lane efficiency 0.93,
-# against 6.3-7.4 s and 0.86 with 512 a device (design/decisions.md, D23).
+# throws/s with the loop emitter, D23), a few seconds on a slow shared one, so that
+# the progress moves and an interrupted sweep loses little; with 64 lanes, 16 throws
+# a lane, so the lanes idle little at the end of a chunk.  On the benchmark's 20,000
+# throws, two devices: 5.7-6.0 s and lane efficiency 0.93, against 6.3-7.4 s and
+# 0.86 with 512 a device (design/decisions.md, D23).
 CHUNK_PER_DEVICE = 1024
 LANES = 64
 
