@@ -8,7 +8,7 @@ when stderr is a terminal and ``--quiet`` is not given.
 
 A bar redraws itself at least once a second from a background thread, so the
 elapsed time and the estimate of the time left keep moving while one long step
-runs (the first step of a design compiles for about a minute).  Nothing here is
+runs (the first step of a design compiles for 10-30 s).  Nothing here is
 module-level state: each bar owns its thread, which ends with the bar.
 """
 

@@ -3,7 +3,7 @@ the outcome reproduced by ``simulate``), the summary and the figure, the argumen
 errors, and a design in which no start produced a valid flight.
 
 Each distinct objective, free/fixed set or budget is a new compile of a
-reverse-mode solve (about a minute here), so the tests share two designs: a
+forward-mode solve (10-30 s here), so the tests share two designs: a
 target design (run once, module-scoped) and a hover design.
 """
 

@@ -232,7 +232,8 @@ def test_a_failed_fit_says_so(round_trip, tmp_path, capsys, monkeypatch):
     import dataclasses
 
     csv = _synth_recorded(tmp_path)
-    real_fit, titles = fit_command.fit, []
+    # The command imports the library when it runs: patch the names it imports.
+    real_fit, titles = fj.fit, []
 
     def failing_fit(*args, **kwargs):
         return dataclasses.replace(real_fit(*args, **kwargs), status="nonlinear_max_steps_reached")
@@ -242,9 +243,9 @@ def test_a_failed_fit_says_so(round_trip, tmp_path, capsys, monkeypatch):
         titles.append(fig._suptitle.get_text())
         return fig
 
-    real_plot = fit_command.plot_fit
-    monkeypatch.setattr(fit_command, "fit", failing_fit)
-    monkeypatch.setattr(fit_command, "plot_fit", plot_fit)
+    real_plot = fj.plot.plot_fit
+    monkeypatch.setattr(fj, "fit", failing_fit)
+    monkeypatch.setattr(fj.plot, "plot_fit", plot_fit)
     out, png = tmp_path / "fit.json", tmp_path / "fit.png"
     rc = main(["fit", "--markers", "default", str(csv), "--free", ",".join(FREE),
                "--json", str(out), "--plot", str(png)])  # fmt: skip

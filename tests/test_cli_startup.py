@@ -28,9 +28,6 @@ from frisbee_jax.sensitivity import OUTCOME_ALIASES
 
 ROOT = Path(__file__).resolve().parent.parent
 HEAVY = ("jax", "equinox", "matplotlib")
-# Commands whose module still imports the library at module level, so that their
-# --help imports JAX (cli/fit.py and cli/demo.py: to move those imports into run()).
-PENDING = ("fit", "demo")
 
 
 def _clean_env(**extra) -> dict:
@@ -76,8 +73,7 @@ def _help_report(argvs) -> dict:
 
 
 def test_help_of_every_command_imports_no_jax():
-    commands = [c for c in cli._COMMAND_HELP if c not in PENDING]
-    argvs = [["--help"], ["--version"], *([c, "--help"] for c in commands)]
+    argvs = [["--help"], ["--version"], *([c, "--help"] for c in cli._COMMAND_HELP)]
     report = _help_report(argvs)
     expected = {"import frisbee_jax": [], "import frisbee_jax.cli": []}
     expected |= {" ".join(a): [0] for a in argvs}
@@ -95,15 +91,6 @@ def test_the_modules_of_stored_programs_import_no_solver_library():
     """)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[-1] == "[]"
-
-
-@pytest.mark.parametrize(
-    "command",
-    [pytest.param(c, marks=pytest.mark.xfail(strict=True, reason="imports at module level"))
-     for c in PENDING],
-)  # fmt: skip
-def test_help_of_pending_commands(command):
-    assert _help_report([[command, "--help"]])[f"{command} --help"] == [0]
 
 
 def test_placeholder_help_is_each_modules_own():

@@ -6,16 +6,8 @@ import sys
 import time
 from pathlib import Path
 
-from .. import (
-    Environment,
-    Range,
-    design_throw,
-    disc_preset,
-)
-from ..discs import DEFAULT_DISC
-from ..io import json_safe, write_csv, write_json, write_text
-from ..plot import plot_design, plot_path, plot_states, save_figure
-from ..presets import COEFFICIENT_SETS, FLIGHTS, section4_flights, section4_lines
+# The library (and JAX) is imported in the functions that run the command, so that
+# 'frisbee demo --help' does not import it.
 from ._common import (
     PROG,
     SUMMARY_WIDTH,
@@ -25,6 +17,7 @@ from ._common import (
     writing,
 )
 from ._help import RECONSTRUCTED_NOTE
+from ._names import DEFAULT_DISC, FLIGHTS
 
 # The demo's design: a maximal-range throw on the default disc, a strong backhand
 # (20 m/s, spin -80 rad/s along +x) with the angles and the height free in their
@@ -84,12 +77,14 @@ def add(subparsers) -> None:
 
 def _design_range():
     """The demo's design (see DESIGN_*), its objective and the designed flight."""
+    from .. import Environment, Range, design_throw, disc_preset
+
     preset = disc_preset(DEFAULT_DISC)
     objective = Range()
     print(
         f"{PROG} demo: designing a maximal-range throw on the {DEFAULT_DISC} disc "
         f"({DESIGN_STARTS} starts x {DESIGN_STEPS} steps, then a random search of the same "
-        "budget; the first step compiles the reverse-mode solve: about a minute)",
+        "budget; the first run compiles its solves: about half a minute, a rerun 10 s)",
         file=sys.stderr,
         flush=True,
     )
@@ -114,6 +109,10 @@ def _design_block(result, objective) -> list[str]:
 
 
 def run(args) -> int:
+    from ..io import json_safe, write_csv, write_json, write_text
+    from ..plot import plot_design, plot_path, plot_states, save_figure
+    from ..presets import COEFFICIENT_SETS, section4_flights, section4_lines
+
     out: Path = args.out
     start = time.perf_counter()
     design = _design_range() if args.design else None

@@ -69,7 +69,7 @@ _BUDGET_TEXT = wrap(
     f"the random search.  Every --prune-every K steps (default {DEFAULT_PRUNE_EVERY}; 0: never) "
     f"the worse half of the starts is dropped and no longer solved, down to {DEFAULT_PRUNE_TO} "
     "starts: a design solves about half the flights of all its starts to the end.  The first step "
-    "compiles the forward-mode solve: about a minute on two cores; a later run takes it "
+    "compiles the forward-mode solve: 10-30 s on two cores; a later run takes it "
     "from the cache.",
     indent=0,
     width=88,
@@ -293,7 +293,7 @@ def run(args) -> int:
         print(
             f"{PROG} design: {objective.name}, {args.starts} starts x at most {args.steps} "
             "steps, then a random search of the same budget (the first step compiles the "
-            "solve: about a minute)",
+            "solve: 10-30 s; a rerun takes it from the cache)",
             file=sys.stderr,
             flush=True,
         )

@@ -6,18 +6,8 @@ import sys
 import warnings
 from pathlib import Path
 
-from .. import fit
-from ..aerodynamics import ALL_COEFFICIENT_NAMES, COEFFICIENT_NAMES
-from ..discs import DEFAULT_DISC
-from ..fit import perturbed
-from ..io import (
-    FLIGHT_COLUMNS,
-    read_flight_csv,
-    synth_record_environment,
-    synth_record_model,
-    write_json,
-)
-from ..plot import plot_fit, save_figure
+# The library (and JAX) is imported in the functions that run the command, so that
+# 'frisbee fit --help' does not import it.
 from ._common import (
     DEFAULT_FLIGHT,
     DEFAULT_TOL,
@@ -39,8 +29,13 @@ from ._common import (
     write_outputs,
 )
 from ._help import ENVIRONMENT_HELP, MARKERS_HELP, RECONSTRUCTED_NOTE
-from ._names import TABLE_PARAMETER_NAMES
-from ._resolve import aero, environment
+from ._names import (
+    ALL_COEFFICIENT_NAMES,
+    COEFFICIENT_NAMES,
+    DEFAULT_DISC,
+    FLIGHT_COLUMNS,
+    TABLE_PARAMETER_NAMES,
+)
 
 DEFAULT_FREE = COEFFICIENT_NAMES[:5]  # C_lo C_la C_do C_da C_Ma, the paper's first five
 DEFAULT_LM_STEPS = 100
@@ -164,6 +159,8 @@ def add(subparsers) -> None:
 
 
 def _read_flights(paths, n_markers: int) -> list:
+    from ..io import read_flight_csv
+
     flights = []
     for path in paths:
         with warnings.catch_warnings(record=True) as caught:
@@ -235,6 +232,12 @@ def _environment_given(args) -> bool:
 
 def run(args) -> int:
     import numpy as np
+
+    from .. import fit
+    from ..fit import perturbed
+    from ..io import synth_record_environment, synth_record_model, write_json
+    from ..plot import plot_fit, save_figure
+    from ._resolve import aero, environment
 
     markers, markers_label = markers_from(args.markers)
     record = _recorded_setup(args)
