@@ -131,6 +131,7 @@ def call(name: str, fn, args: tuple, static, out_treedef):
     leaves, treedef = jax.tree.flatten(args)
     if not all(isinstance(x, jax.Array) and not isinstance(x, jax.core.Tracer) for x in leaves):
         return fn(*args)
+    leaves = _committed(leaves)
     key = _key(name, treedef, leaves, static)
     run = _loaded.get(key)
     if run is None:
@@ -142,6 +143,30 @@ def call(name: str, fn, args: tuple, static, out_treedef):
         return fn(*args)
     _loaded[key] = run
     return jax.tree.unflatten(out_treedef, run(*leaves))
+
+
+def _committed(leaves: list) -> list:
+    """``leaves`` with the arrays not yet committed to a device committed to it.
+
+    A program's results are committed to their device and fresh arrays are not, and
+    ``jit`` compiles a call of each kind of its own: a design's first step (fresh
+    arrays) and its later steps (the first step's results) loaded the same step
+    program twice, 0.3 s each time.  Committed, every call runs one compiled program.
+    Left alone where some leaf spans several devices or the committed ones disagree
+    (``jit`` places the uncommitted ones itself there).
+    """
+    import jax
+
+    devices = [x.sharding.device_set for x in leaves]
+    if any(len(d) != 1 for d in devices):
+        return leaves
+    committed = {d for x, (d,) in zip(leaves, devices, strict=True) if x.committed}
+    if len(committed) > 1 or all(x.committed for x in leaves):
+        return leaves
+    target = next(iter(committed)) if committed else next(iter(devices[0]))
+    moved = jax.device_put([x for x in leaves if not x.committed], target)
+    it = iter(moved)
+    return [x if x.committed else next(it) for x in leaves]
 
 
 def _load(key: str, leaves, n_out: int):

@@ -170,3 +170,21 @@ def test_a_program_that_cannot_be_exported_is_traced_once_a_process(store, monke
     _exported._loaded.clear()  # a new process: the entry says not to try
     monkeypatch.setattr(_exported, "_export", _no_trace)
     assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)
+
+
+def test_fresh_arrays_and_a_programs_results_run_one_compiled_program(store):
+    # A design's first step gets fresh arrays and its later steps the previous step's
+    # results, which jit keeps committed to their device: both run one program.
+    def double(x, y):
+        return 2.0 * x, y + 1
+
+    out = jax.tree.structure((0, 0))
+    x, y = jax.numpy.arange(3.0), jax.numpy.asarray(1, "int32")
+    assert not x.committed
+    for _ in range(3):
+        x, y = _exported.call("test.double", double, (x, y), "static", out)
+        assert x.committed
+    np.testing.assert_array_equal(x, [0.0, 8.0, 16.0])
+    assert int(y) == 4
+    (run,) = _exported._loaded.values()
+    assert run._cache_size() == 1
