@@ -99,7 +99,8 @@ def fly_block(
         lanes: number of lanes (throws in flight at once).
         live: which throws to fly, shape (N,) (default: all).  The others are
             never loaded into a lane: 0 steps, and their results are meaningless (the
-            padding of a sweep's last chunk).
+            padding of a sweep's last chunk).  A throw with invalid input is not
+            flown either: 0 steps, status ``invalid_input`` and NaN outcomes.
 
     Returns:
         A :class:`BlockResult`.
@@ -109,10 +110,6 @@ def fly_block(
     from diffrax._term import WrapTerm  # private: to step exactly as diffeqsolve does
 
     n = y0s.shape[0]
-    live = jnp.ones(n, bool) if live is None else live
-    # The queue of throws: the live ones in order, then the rest, which no lane takes.
-    queue = jnp.argsort(~live, stable=True).astype(jnp.int32)
-    n_live = jnp.sum(live, dtype=jnp.int32)
     lanes = min(lanes, n)
     dtype = y0s.dtype
     solver = settings.diffrax_solver()
@@ -133,6 +130,12 @@ def fly_block(
         return invalid, _Lane(zero, z0, tnext, ctrl, solver_state, steps, z0[Z_HEIGHT], zero, model)
 
     invalid, fresh = jax.vmap(init_one, in_axes=(0, axes))(y0s, (coefficients, disc, environment))
+    # An invalid throw is reported as such and never flown (its placeholder flight
+    # would only take a lane's steps).
+    live = ~invalid if live is None else live & ~invalid
+    # The queue of throws: the live ones in order, then the rest, which no lane takes.
+    queue = jnp.argsort(~live, stable=True).astype(jnp.int32)
+    n_live = jnp.sum(live, dtype=jnp.int32)
 
     def step_one(lane: _Lane):
         """One step of one lane, as if it did not land (the landing is refined below,

@@ -74,7 +74,8 @@ class SweepResult(eqx.Module):
             ``max_height``, ``lateral``, ``heading_change``, ``time_aloft`` [s, m, m, m,
             m, m, rad, s], NaN where the throw did not land; ``status`` the solver
             status codes (index into ``STATUS_NAMES``).
-        n_steps: attempted solver steps per throw, shape (N,).
+        n_steps: attempted solver steps per throw, shape (N,); 0 for a throw with
+            invalid input, which is reported and not flown.
         settings: the solver settings used (static).
         lane_efficiency: useful lane-steps ÷ lane-steps executed [-] (static).
         n_devices: devices the chunks were sharded over (static).

@@ -50,7 +50,7 @@ def test_sweep_equals_single_solves_and_marks_each_status(capsys):
     labels = result.labels
     assert labels[2] == "not_landed"
     assert labels[4] == "max_steps_reached"
-    assert labels[5] == "invalid_input"
+    assert labels[5] == "invalid_input" and int(result.n_steps[5]) == 0  # never flown
     assert [labels[i] for i in (0, 1, 3, 6)] == ["landed"] * 4
     assert list(result.landed) == [lab == "landed" for lab in labels]
     assert result.n_chunks == 2 and result.chunk_size == 4 and len(result) == 7
