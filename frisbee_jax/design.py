@@ -270,10 +270,17 @@ def _check_design(free, fixed, bounds):
             raise ValueError(f"bounds of {f} must be finite with lo < hi, got {lo}:{hi}")
 
 
+def _np_sigmoid(x):
+    """σ(x) in NumPy, as ``jax.nn.sigmoid`` computes it; below x = −709, exp(−x)
+    overflows to inf and σ is 0.0, its limit (no overflow warning)."""
+    with np.errstate(over="ignore"):
+        return 1.0 / (1.0 + np.exp(-x))
+
+
 def _make_throw(z, free, fixed, lo, hi, xp=jnp):
     """The Throw with ``fixed`` values and free field i = lo_i + (hi_i − lo_i) σ(z_i);
     ``xp=np`` for concrete NumPy values (no JAX operation)."""
-    sigmoid = jax.nn.sigmoid if xp is jnp else (lambda x: 1.0 / (1.0 + np.exp(-x)))
+    sigmoid = jax.nn.sigmoid if xp is jnp else _np_sigmoid
     values = {name: xp.asarray(v, z.dtype) for name, v in fixed.items()}
     for i, name in enumerate(free):
         values[name] = lo[i] + (hi[i] - lo[i]) * sigmoid(z[i])

@@ -324,3 +324,25 @@ def test_progress_bar_shows_the_best_value_of_the_objective(capsys):
     # The disabled bar shows nothing.  (Read apart from the bar above, whose rate,
     # e.g. "11.0step/s", may hold any digits.)
     assert capsys.readouterr() == ("", "")
+
+
+def test_the_numpy_throw_of_a_point_equals_the_traced_one_everywhere():
+    # The optimum's Throw is made in NumPy (design._make_throw(xp=np)) from the point the
+    # steps made in JAX: the same values, out to where the sigmoid saturates, and no
+    # overflow warning there (np.exp(800) is inf: the field sits on its lower bound).
+    import warnings
+
+    from frisbee_jax.design import _make_throw
+
+    free, lo, hi = ("speed", "spin"), np.array([5.0, -150.0]), np.array([30.0, 150.0])
+    for z in ([0.3, -2.0], [40.0, -40.0], [800.0, -800.0]):
+        z = np.array(z)
+        traced = _make_throw(jax.numpy.asarray(z), free, {"height": 1.5}, lo, hi)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            concrete = _make_throw(z, free, {"height": 1.5}, lo, hi, xp=np)
+        for name in ("speed", "spin", "height"):
+            assert float(getattr(concrete, name)) == pytest.approx(
+                float(getattr(traced, name)), rel=1e-15, abs=1e-13
+            ), (name, z)
+    assert (float(concrete.speed), float(concrete.spin)) == (30.0, -150.0)
