@@ -59,7 +59,7 @@ from .objectives import Objective
 from .outcomes import Outcomes, flight_outcomes, outcome_status_label
 from .parameters import Disc, Environment
 from .settings import DESIGN, SolveSettings
-from .simulation import LANDED, _trajectory_tree, resolve_settings, simulate
+from .simulation import LANDED, resolve_settings, simulate, trajectory_tree
 from .state import State
 from .throw import THROW_FIELDS, Throw
 
@@ -659,7 +659,7 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     # (_exported.py): a later `frisbee design` runs these without tracing them.
     key = (str(objective_structure), free, fixed_names, settings)
     leaf = jax.tree.structure(0)
-    evaluated = jax.tree_util.treedef_tuple((leaf, leaf, _trajectory_tree()))
+    evaluated = jax.tree_util.treedef_tuple((leaf, leaf, trajectory_tree()))
 
     def run_step(z, opt_state, best_loss, best_z, lr, model):
         args = (z, opt_state, best_loss, best_z, lr, model)

@@ -420,12 +420,12 @@ def simulate(
     static = (bool(ground), settings.solve_key(), root_tol)
     return _exported.call(
         "simulation._solve", lambda *args: _solve(*args, *static),
-        (y0, coefficients, disc, environment, t_end, ts), static, _trajectory_tree(),
+        (y0, coefficients, disc, environment, t_end, ts), static, trajectory_tree(),
     )  # fmt: skip
 
 
 @functools.cache
-def _trajectory_tree():
+def trajectory_tree():
     """The tree structure of a :class:`Trajectory` (every field an array), built once."""
     z = np.zeros(())
     return jax.tree.structure(
