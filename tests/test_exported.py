@@ -55,30 +55,52 @@ def test_a_stored_solve_runs_in_a_new_process_without_a_trace(store, monkeypatch
     assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)  # the usual path
 
 
-def test_new_values_reuse_the_program_and_new_structures_get_their_own(store):
+def test_new_values_reuse_the_program_and_static_settings_get_their_own(store):
     _fly()
     _fly(fj.Throw(speed=12.0, spin=-40.0, height=1.5))  # new values: the same program
     assert store.puts == 1
     _fly(rtol=1e-6)  # static settings (ACCURATE has 1e-8): a program of their own
-    _fly(t_end=7.0)  # another output grid: other shapes
-    assert store.puts == 3 and len(store) == 3
+    assert store.puts == 2 and len(store) == 2
 
 
-def test_damaged_or_foreign_entries_are_misses(store, monkeypatch):
-    first = _fly()
+# The store's own rules, on a program that is cheap to trace (a solve is not needed).
+_PAIR = jax.tree.structure((0, 0))
+
+
+def _double(x, y):
+    return 2.0 * x, y + 1
+
+
+def _call_double(x, static="static", fn=_double):
+    y = jax.numpy.asarray(1, "int32")
+    return _exported.call("test.double", fn, (jax.numpy.asarray(x), y), static, _PAIR)
+
+
+def test_new_shapes_and_static_parts_get_programs_of_their_own(store):
+    np.testing.assert_array_equal(_call_double(np.arange(3.0))[0], [0.0, 2.0, 4.0])
+    _call_double(np.ones(3))  # new values: the same program
+    assert store.puts == 1
+    _call_double(np.ones(4))  # another shape
+    _call_double(np.ones(3, "float32"))  # another dtype
+    _call_double(np.ones(3), static="other")  # another static part
+    assert store.puts == 4 and len(store) == 4
+
+
+def test_damaged_or_foreign_entries_are_misses(store):
+    first = _call_double(np.arange(3.0))
     (key,) = store
     good = store[key]
-    _fly(dt=0.02)
+    _call_double(np.arange(4.0))
     other = next(v for k, v in store.items() if k != key)
     for damaged in (good[: len(good) // 2], b"\0" * 64, other):
         store[key] = damaged
         _exported._loaded.clear()
         puts = store.puts
-        assert_tree_allclose(_fly(), first, rtol=0.0, atol=0.0)
+        assert_tree_allclose(_call_double(np.arange(3.0)), first, rtol=0.0, atol=0.0)
         assert store.puts == puts + 1 and store[key] != damaged  # exported again, put back
     _exported._loaded.clear()
-    monkeypatch.setattr(simulation, "_solve", _no_trace)
-    assert_tree_allclose(_fly(), first, rtol=0.0, atol=0.0)  # and it loads
+    again = _call_double(np.arange(3.0), fn=_no_trace)  # and it loads
+    assert_tree_allclose(again, first, rtol=0.0, atol=0.0)
 
 
 def test_traced_inputs_and_a_failing_store_fall_back_to_the_solve(store, monkeypatch):
@@ -92,7 +114,8 @@ def test_traced_inputs_and_a_failing_store_fall_back_to_the_solve(store, monkeyp
         raise OSError("disk full")
 
     monkeypatch.setattr(store, "put", broken)
-    assert _fly().status_name == "landed"
+    np.testing.assert_array_equal(_call_double(np.arange(3.0))[0], [0.0, 2.0, 4.0])
+    assert not store
 
 
 @pytest.mark.slow  # two design compilations (about 30 s each)
@@ -156,7 +179,7 @@ def test_a_stored_sweep_flies_its_chunks_without_a_trace(store, monkeypatch):
 
 
 def test_a_program_that_cannot_be_exported_is_traced_once_a_process(store, monkeypatch):
-    first = _fly()
+    first = _call_double(np.arange(3.0))
     store.clear()
     _exported._loaded.clear()
 
@@ -164,25 +187,21 @@ def test_a_program_that_cannot_be_exported_is_traced_once_a_process(store, monke
         raise ValueError("a host callback")  # what jax.export says of equinox's checks
 
     monkeypatch.setattr(jax.export, "export", refuse)
-    assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)
+    assert_tree_allclose(_call_double(np.arange(3.0)), first, rtol=0.0, atol=0.0)
     ((key, entry),) = store.items()
     assert entry == _exported._UNEXPORTABLE_ENTRY
     _exported._loaded.clear()  # a new process: the entry says not to try
     monkeypatch.setattr(_exported, "_export", _no_trace)
-    assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)
+    assert_tree_allclose(_call_double(np.arange(3.0)), first, rtol=0.0, atol=0.0)
 
 
 def test_fresh_arrays_and_a_programs_results_run_one_compiled_program(store):
     # A design's first step gets fresh arrays and its later steps the previous step's
     # results, which jit keeps committed to their device: both run one program.
-    def double(x, y):
-        return 2.0 * x, y + 1
-
-    out = jax.tree.structure((0, 0))
     x, y = jax.numpy.arange(3.0), jax.numpy.asarray(1, "int32")
     assert not x.committed
     for _ in range(3):
-        x, y = _exported.call("test.double", double, (x, y), "static", out)
+        x, y = _exported.call("test.double", _double, (x, y), "static", _PAIR)
         assert x.committed
     np.testing.assert_array_equal(x, [0.0, 8.0, 16.0])
     assert int(y) == 4
