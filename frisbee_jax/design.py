@@ -56,7 +56,7 @@ from . import _defaults, _exported
 from ._text import SUMMARY_WIDTH, fill, number
 from .aerodynamics import Coefficients
 from .objectives import Objective
-from .outcomes import Outcomes, flight_outcomes, outcome_status_label
+from .outcomes import Outcomes, flight_outcomes, outcome_status_label, outcomes_tree
 from .parameters import Disc, Environment
 from .settings import DESIGN, SolveSettings
 from .simulation import LANDED, resolve_settings, simulate, trajectory_tree
@@ -488,15 +488,14 @@ def design_throw(
     z_best = np.asarray(best_z[k])
     throw = _make_throw(z_best, free, fixed, lo, hi, xp=np)
     # The optimum re-simulated by the evaluation program (the same solve as
-    # simulate with these settings: no compilation of its own).
-    losses, values, trajs = evaluate(jnp.asarray(np.broadcast_to(z_best, z0.shape)), model)
-    traj = jax.tree.map(lambda x: np.asarray(x)[0], trajs)
-    y0, outcome = _release_outcomes(throw, traj)
-    y0 = np.asarray(y0)
+    # simulate with these settings: no compilation of its own), with its release
+    # state and outcomes.
+    evaluated = evaluate(jnp.asarray(np.broadcast_to(z_best, z0.shape)), model)
+    loss, value, traj, y0, outcome = jax.tree.map(lambda x: np.asarray(np.asarray(x)[0]), evaluated)
     report = objective.report(traj, y0)
     return DesignResult(
-        value=np.asarray(float(values[0])),
-        loss=np.asarray(float(losses[0])),
+        value=np.asarray(float(value)),
+        loss=np.asarray(float(loss)),
         throw=throw,
         state0=State.from_array(y0),
         outcome=outcome,
@@ -513,14 +512,6 @@ def design_throw(
         stopped=stopped,
         seconds=time.perf_counter() - start_time,
     )
-
-
-@eqx.filter_jit
-def _release_outcomes(throw, trajectory):
-    """The 12-state of ``throw`` and the outcomes of its ``trajectory``, as one program
-    (op by op they were about 60 small compilations: 2-3 s of a warm design)."""
-    y0 = throw.to_state().to_array()
-    return y0, flight_outcomes(trajectory, y0)
 
 
 def _best(best_loss) -> float:
@@ -548,7 +539,7 @@ def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk, pool):
     zs_p = np.concatenate([zs, np.repeat(zs[:1], pad, axis=0)])
 
     def chunk_of(i):
-        lo, va, _ = evaluate(jnp.asarray(zs_p[i : i + size]), model)
+        lo, va, *_ = evaluate(jnp.asarray(zs_p[i : i + size]), model)
         return np.asarray(lo), np.asarray(va)
 
     done = pool.map("evaluate", chunk_of, range(0, n + pad, size))
@@ -641,7 +632,10 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
         loss = objective.loss(traj, y0)
         ok = (traj.status == LANDED) & jnp.isfinite(loss)
         value = jnp.where(ok, objective.value(traj, y0), jnp.nan)
-        return jnp.where(ok, loss, jnp.inf), value, traj
+        # The release state and the outcomes too, for the re-simulated optimum: in this
+        # program, not in one of their own (a separate program cost a warm design 0.1-0.2 s
+        # to trace and load; op by op they were about 60 small compilations).
+        return jnp.where(ok, loss, jnp.inf), value, traj, y0, flight_outcomes(traj, y0)
 
     # A step is compiled for one start, and the live starts are solved by a pool of
     # threads (_Workers), one start per call: not vmapped, because a vmapped solve
@@ -659,7 +653,7 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
     # (_exported.py): a later `frisbee design` runs these without tracing them.
     key = (str(objective_structure), free, fixed_names, settings)
     leaf = jax.tree.structure(0)
-    evaluated = jax.tree_util.treedef_tuple((leaf, leaf, trajectory_tree()))
+    evaluated = jax.tree_util.treedef_tuple((leaf, leaf, trajectory_tree(), leaf, outcomes_tree()))
 
     def run_step(z, opt_state, best_loss, best_z, lr, model):
         args = (z, opt_state, best_loss, best_z, lr, model)

@@ -89,6 +89,11 @@ class Outcomes(eqx.Module):
         return {n: float(getattr(self, n)) for n in OUTCOME_NAMES}
 
 
+def outcomes_tree():
+    """The tree structure of an :class:`Outcomes` (every field an array)."""
+    return jax.tree.structure(Outcomes(**dict.fromkeys(OUTCOME_NAMES, 0.0), status=0))
+
+
 def outcome_status_label(code) -> str:
     """``"landed"``, ``"not_landed"`` (reached ``t_end`` in the air) or the failure name:
     the :attr:`Status.outcome_label` of a code."""
