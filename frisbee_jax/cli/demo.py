@@ -2,6 +2,7 @@
 default disc (the headline feature), then the paper's two flights with both
 coefficient presets, compared with the numbers of the paper's section 4."""
 
+import concurrent.futures
 import sys
 import time
 from pathlib import Path
@@ -84,7 +85,8 @@ def _design_range():
     print(
         f"{PROG} demo: designing a maximal-range throw on the {DEFAULT_DISC} disc "
         f"({DESIGN_STARTS} starts x {DESIGN_STEPS} steps, then a random search of the same "
-        "budget; the first run compiles its solves: about half a minute, a rerun 10 s)",
+        "budget), and simulating the paper's flights meanwhile; the first run compiles "
+        "its solves: about half a minute, a rerun 10 s",
         file=sys.stderr,
         flush=True,
     )
@@ -115,10 +117,13 @@ def run(args) -> int:
 
     out: Path = args.out
     start = time.perf_counter()
-    design = _design_range() if args.design else None
-    if args.design:
-        print(f"{PROG} demo: simulating the paper's flights", file=sys.stderr, flush=True)
-    results = section4_flights()  # 101 output times: one compiled solve per coefficient set
+    # The paper's flights (101 output times: one compiled solve per coefficient set) on
+    # a thread of their own, started first: their solves are traced and compiled while
+    # the design traces and compiles its own (one core each), not after.
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:
+        paper = pool.submit(section4_flights)
+        design = _design_range() if args.design else None
+        results = paper.result()
 
     written = []
     with writing(out):
