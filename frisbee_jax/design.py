@@ -225,10 +225,7 @@ class DesignResult(eqx.Module):
         :func:`~frisbee_jax.simulate`) say otherwise.  None without a designed release."""
         if self.throw is None:
             return None
-        keep = ("t_end", "rtol", "atol", "max_steps")
-        settings = {k: getattr(DESIGN, k) for k in keep} | overrides
-        return simulate(self.throw.to_state().to_array(), coefficients, disc, environment,
-                        dt=dt, ground=True, **settings)  # fmt: skip
+        return designed_flight(self.throw, coefficients, disc, environment, dt=dt, **overrides)
 
     def as_json(self) -> dict:
         """The JSON of ``frisbee design`` (numbers as floats, the non-finite ones
@@ -251,6 +248,18 @@ class DesignResult(eqx.Module):
             "stopped": self.stopped,
             "seconds": self.seconds,
         }
+
+
+def designed_flight(throw, coefficients, disc=None, environment=None, *, dt=0.01, **overrides):
+    """``throw`` simulated as :meth:`DesignResult.flight` simulates a designed release:
+    the ground on, an output grid of ``dt`` [s], and the tolerances, ``t_end`` and step
+    budget of :data:`~frisbee_jax.settings.DESIGN` unless ``overrides`` say otherwise.
+    Every release with the same model structure and settings runs one compiled solve
+    (``frisbee demo`` compiles it on a stand-in release while its design runs)."""
+    keep = ("t_end", "rtol", "atol", "max_steps")
+    settings = {k: getattr(DESIGN, k) for k in keep} | overrides
+    return simulate(throw.to_state().to_array(), coefficients, disc, environment, dt=dt,
+                    ground=True, **settings)  # fmt: skip
 
 
 def _check_design(free, fixed, bounds):

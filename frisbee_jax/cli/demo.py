@@ -96,7 +96,7 @@ def _design_range():
         fixed=DESIGN_FIXED, starts=DESIGN_STARTS, steps=DESIGN_STEPS, dt=DESIGN_DT,
         rtol=DESIGN_TOL, atol=DESIGN_TOL, progress=sys.stderr.isatty(),
     )  # fmt: skip
-    trajectory = result.flight(preset.coefficients, preset.disc, Environment())
+    trajectory = result.flight(preset.coefficients, preset.disc, Environment())  # see run()
     return result, objective, trajectory
 
 
@@ -111,17 +111,28 @@ def _design_block(result, objective) -> list[str]:
 
 
 def run(args) -> int:
+    from .. import Environment, Throw, disc_preset
+    from ..design import designed_flight
     from ..io import json_safe, write_csv, write_json, write_text
     from ..plot import plot_design, plot_path, plot_states, save_figure
     from ..presets import COEFFICIENT_SETS, section4_flights, section4_lines
 
     out: Path = args.out
     start = time.perf_counter()
-    # The paper's flights (101 output times: one compiled solve per coefficient set) on
-    # a thread of their own, started first: their solves are traced and compiled while
+
+    # The paper's flights (101 output times: one compiled solve per coefficient set),
+    # then the solve of the designed flight's figure (on a stand-in release), on a
+    # thread of their own, started first: these solves are traced and compiled while
     # the design traces and compiles its own (one core each), not after.
+    def paper_flights():
+        results = section4_flights()
+        if args.design:
+            preset = disc_preset(DEFAULT_DISC)
+            designed_flight(Throw(), preset.coefficients, preset.disc, Environment())
+        return results
+
     with concurrent.futures.ThreadPoolExecutor(1) as pool:
-        paper = pool.submit(section4_flights)
+        paper = pool.submit(paper_flights)
         design = _design_range() if args.design else None
         results = paper.result()
 
