@@ -17,8 +17,8 @@ time to the first gradient <= 3x that of the forward solve.
 
 Part 2, the command line (fresh processes, interleaved): ``frisbee simulate
 --throw ...`` and ``frisbee design range`` (its defaults), each cold (an empty
-``FRISBEE_CACHE_DIR``) and warm (the same again).  Targets: design cold <= 4x a
-cold simulate, warm <= 3x a warm simulate.
+``FRISBEE_CACHE_DIR``) and warm (the same again: three rounds, the medians).
+Targets: design cold <= 4x a cold simulate, warm <= 3x a warm simulate.
 
 Usage: ``python benchmarks/bench_gradients.py [--part 1|2|both]`` (about 6 min on
 two idle cores).  The load average is printed before and after each part.
@@ -138,6 +138,10 @@ def timed(cmd, env):
     return time.perf_counter() - start, out.stdout
 
 
+def fmt(times) -> str:
+    return ", ".join(f"{x:.2f}" for x in times)
+
+
 def part2():
     print("== Part 2: frisbee design range vs frisbee simulate (fresh processes)")
     print(f"   load average before: {load()}", flush=True)
@@ -148,18 +152,24 @@ def part2():
         design = [str(FRISBEE), "design", "range", "--json", str(Path(tmp) / "d.json")]
         t = {}
         t["simulate cold"], _ = timed(simulate, env)
-        t["simulate warm"], _ = timed(simulate, env)
         t["design cold"], out = timed(design, env)
-        t["design warm"], _ = timed(design, env)
+        # Warm: three rounds, interleaved (this machine's speed moves from one run to
+        # the next by up to 30 %); the medians are compared.
+        warm_sims, warm_designs = [], []
+        for _ in range(3):
+            warm_sims.append(timed(simulate, env)[0])
+            warm_designs.append(timed(design, env)[0])
+        t["simulate warm"] = statistics.median(warm_sims)
+        t["design warm"] = statistics.median(warm_designs)
         # The same warm design without pruning (D21): every start to the end, as before.
         t["design warm, all starts"], out_all = timed([*design, "--prune-every", "0"], env)
-        t["simulate warm again"], _ = timed(simulate, env)
     for name, seconds in t.items():
         print(f"   {name:20s} {seconds:7.2f} s")
+    print(f"   warm rounds: simulate {fmt(warm_sims)} s, design {fmt(warm_designs)} s")
     for label, text in (("design", out), ("all starts", out_all)):
         lines = [line for line in text.splitlines() if line.startswith(("range", "stopped"))]
         print(f"   {label}: " + " | ".join(lines))
-    warm_sim = statistics.mean([t["simulate warm"], t["simulate warm again"]])
+    warm_sim = t["simulate warm"]
     cold = t["design cold"] / t["simulate cold"]
     warm = t["design warm"] / warm_sim
     for what, ratio, limit in (("cold", cold, 4), ("warm", warm, 3)):
