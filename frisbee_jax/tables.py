@@ -36,7 +36,6 @@ scales and the rate coefficients (:data:`TABLE_PARAMETER_NAMES`).
 import math
 
 import equinox as eqx
-import interpax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -93,6 +92,15 @@ def _check_nodes(nodes: tuple[float, ...], what: str) -> None:
         )
 
 
+def _interpax():
+    """interpax, imported where a table is evaluated (traced): a command that runs
+    stored programs (``_exported.py``) or flies a disc without tables does not pay
+    for its import (about 70 ms)."""
+    import interpax
+
+    return interpax
+
+
 def _interp(xq, nodes, values):
     """The cubic2 spline through ``(nodes, values)`` at the scalar ``xq`` (values may
     carry trailing axes), extrapolated by its end polynomials."""
@@ -101,7 +109,7 @@ def _interp(xq, nodes, values):
     # interpax mixes its integer interval index with floats (in its derivative rules
     # too), which a caller's strict dtype promotion would refuse.
     with jax.numpy_dtype_promotion("standard"):
-        return interpax.interp1d(xq[None], x, f, method=INTERPOLATION, extrap=True)[0]
+        return _interpax().interp1d(xq[None], x, f, method=INTERPOLATION, extrap=True)[0]
 
 
 class RollTable(eqx.Module):
@@ -153,7 +161,7 @@ class RollTable(eqx.Module):
         a = jnp.clip(alpha, self.alpha[0], self.alpha[-1])
         j = jnp.clip(jnp.abs(J), 0.0, self.advance_ratio[-1])
         with jax.numpy_dtype_promotion("standard"):  # interpax's index arithmetic
-            values = interpax.interp2d(
+            values = _interpax().interp2d(
                 jnp.stack([a, a]), jnp.stack([jnp.zeros_like(j), j]), x, y, f,
                 method=INTERPOLATION, extrap=True,
             )  # fmt: skip
@@ -253,7 +261,7 @@ class TableCoefficients(eqx.Module):
         x = jnp.asarray(self.alpha, dtype=a.dtype)
         f = jnp.asarray(np.stack([self.C_L, self.C_D, self.C_M], axis=1), dtype=a.dtype)
         with jax.numpy_dtype_promotion("standard"):  # interpax's index arithmetic
-            v = interpax.interp1d(flat, x, f, method=INTERPOLATION, extrap=True)
+            v = _interpax().interp1d(flat, x, f, method=INTERPOLATION, extrap=True)
         scale = jnp.stack([self.C_L_scale, self.C_D_scale, self.C_M_scale]).astype(a.dtype)
         v = v * scale
         return {n: v[:, i].reshape(a.shape) for i, n in enumerate(("C_L", "C_D", "C_M"))}

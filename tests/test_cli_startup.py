@@ -82,12 +82,14 @@ def test_help_of_every_command_imports_no_jax():
 
 def test_the_modules_of_stored_programs_import_no_solver_library():
     # A warm command runs its stored programs (frisbee_jax/_exported.py) without tracing;
-    # diffrax (0.2 s of imports) is imported only where a solve is traced.
+    # diffrax (0.2 s of imports) is imported only where a solve is traced, interpax
+    # (70 ms) only where a table is.
     proc = _python("""
         import sys
         import frisbee_jax.design, frisbee_jax.engine, frisbee_jax.outcomes
         import frisbee_jax.sensitivity, frisbee_jax.simulation, frisbee_jax.sweep
-        print(sorted(m for m in ("diffrax", "optimistix", "lineax") if m in sys.modules))
+        libraries = ("diffrax", "optimistix", "lineax", "interpax")
+        print(sorted(m for m in libraries if m in sys.modules))
     """)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[-1] == "[]"
