@@ -430,6 +430,9 @@ def design_throw(
     pool = _Workers(_worker_count(workers, starts))
     n_taken = flights = 0
     try:
+        search = None
+        if random_search:  # its first chunk flies beside the first step
+            search = _RandomSearch(evaluate, model, free, fixed, bounds, seed, starts, pool)
         for i in range(steps):
             lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
             live = [int(k) for k in np.flatnonzero(alive)]
@@ -467,9 +470,7 @@ def design_throw(
                         f"(relative) over the last {patience} steps"
                     )
                     break
-        rs = None
-        if random_search:
-            rs = _random_search(evaluate, model, free, fixed, bounds, flights, seed, starts, pool)
+        rs = search.finish(flights) if search is not None else None
     finally:
         show.close()
         pool.close()
@@ -537,31 +538,56 @@ def _pruned(best_loss, alive, prune_to: int) -> list[int]:
     return [int(k) for k in ranked[max((len(ranked) + 1) // 2, prune_to) :]]
 
 
-def _random_search(evaluate, model, free, fixed, bounds, n, seed, chunk, pool):
-    """Best of ``n`` uniformly random releases in the bounds (same simulations)."""
-    rng = np.random.default_rng(seed + 1)
-    u = rng.uniform(1e-6, 1 - 1e-6, size=(n, len(free)))
-    zs = np.log(u / (1 - u)).astype(model.lo.dtype)
-    # A fixed chunk, padded: one compilation whatever the budget (sliced in NumPy).
-    size = chunk
-    pad = (-n) % size
-    zs_p = np.concatenate([zs, np.repeat(zs[:1], pad, axis=0)])
+class _RandomSearch:
+    """The best of ``n`` uniformly random releases in the bounds, flown by the design's
+    evaluation program in chunks of ``chunk`` (one compilation whatever ``n``; the last
+    chunk padded).
 
-    def chunk_of(i):
-        lo, va, *_ = evaluate(jnp.asarray(zs_p[i : i + size]), model)
-        return np.asarray(lo), np.asarray(va)
+    The first chunk is always part of it (a design solves at least ``starts = chunk``
+    flights), so it is flown at once, on a worker thread, while the design's first step
+    runs alone on the calling thread; :meth:`finish` flies the rest once ``n`` is known.
+    The releases are drawn chunk by chunk from one generator: the values of one draw of
+    all ``n`` (NumPy's generators fill arrays in order).
+    """
 
-    done = pool.map("evaluate", chunk_of, range(0, n + pad, size))
-    losses, values = [lo for lo, _ in done], [va for _, va in done]
-    losses = np.concatenate(losses)[:n]
-    values = np.concatenate(values)[:n]
-    if not np.isfinite(losses).any():
-        return {"value": None, "loss": None, "throw": None, "n": n}
-    k = int(np.argmin(losses))
-    throw = Throw(**{name: float(v) for name, v in fixed.items()},
-                  **{name: bounds[name][0] + (bounds[name][1] - bounds[name][0]) * float(u[k, i])
-                     for i, name in enumerate(free)})  # fmt: skip
-    return {"value": float(values[k]), "loss": float(losses[k]), "throw": throw.as_dict(), "n": n}
+    def __init__(self, evaluate, model, free, fixed, bounds, seed: int, chunk: int, pool):
+        self._evaluate, self._model, self._chunk, self._pool = evaluate, model, chunk, pool
+        self._free, self._fixed, self._bounds = free, fixed, bounds
+        self._rng = np.random.default_rng(seed + 1)
+        self._u = self._draw(chunk)
+        self._first = pool.submit("evaluate", self._fly, self._u)
+
+    def _draw(self, rows: int):
+        return self._rng.uniform(1e-6, 1 - 1e-6, size=(rows, len(self._free)))
+
+    def _fly(self, u):
+        """Loss and value of the releases ``u`` (at most a chunk), padded to a chunk."""
+        zs = np.log(u / (1 - u)).astype(self._model.lo.dtype)
+        zs = np.concatenate([zs, np.repeat(zs[:1], self._chunk - len(zs), axis=0)])
+        lo, va, *_ = self._evaluate(jnp.asarray(zs), self._model)
+        return np.asarray(lo)[: len(u)], np.asarray(va)[: len(u)]
+
+    def finish(self, n: int) -> dict:
+        """The best of the first ``n`` releases, as a dict for :class:`RandomSearchBest`."""
+        rest = self._draw(max(n - self._chunk, 0))
+        size = self._chunk
+        done = [self._first.result()]
+        done += self._pool.map(
+            "evaluate", self._fly, [rest[i : i + size] for i in range(0, len(rest), size)]
+        )
+        u = np.concatenate([self._u, rest])[:n]
+        losses = np.concatenate([lo for lo, _ in done])[:n]
+        values = np.concatenate([va for _, va in done])[:n]
+        if not np.isfinite(losses).any():
+            return {"value": None, "loss": None, "throw": None, "n": n}
+        k = int(np.argmin(losses))
+        drawn = {}
+        for i, name in enumerate(self._free):
+            lo, hi = self._bounds[name]
+            drawn[name] = lo + (hi - lo) * float(u[k, i])
+        throw = Throw(**{name: float(v) for name, v in self._fixed.items()}, **drawn)
+        return {"value": float(values[k]), "loss": float(losses[k]), "throw": throw.as_dict(),
+                "n": n}  # fmt: skip
 
 
 # b2 = 0.9 instead of Adam's 0.999: through the sigmoid reparametrisation the
@@ -705,6 +731,16 @@ class _Workers:
             first, items = [fn(items[0])], items[1:]
             self._warm.add(name)
         return first + list(self._pool.map(fn, items))
+
+    def submit(self, name: str, fn, x) -> concurrent.futures.Future:
+        """``fn(x)`` on a thread of the pool (at once, on the calling thread, without
+        one), as the first call of the program ``name``: wait for it before the next."""
+        self._warm.add(name)
+        if self._pool is not None:
+            return self._pool.submit(fn, x)
+        done = concurrent.futures.Future()
+        done.set_result(fn(x))
+        return done
 
     def close(self) -> None:
         """Waits for the calls under way (at most one per thread), drops the rest."""
