@@ -346,3 +346,43 @@ def test_the_numpy_throw_of_a_point_equals_the_traced_one_everywhere():
                 float(getattr(traced, name)), rel=1e-15, abs=1e-13
             ), (name, z)
     assert (float(concrete.speed), float(concrete.spin)) == (30.0, -150.0)
+
+
+def test_the_random_search_in_chunks_is_one_draw_of_all_its_releases():
+    # The first chunk flies beside the first step and the rest once the budget is known:
+    # the releases and the best of them are those of one draw of all n (here 19 = two
+    # chunks of 8 and a padded one of 3), on any number of threads.
+    from frisbee_jax.design import _Model, _RandomSearch, _Workers
+
+    free, bounds = ("speed", "spin"), {"speed": (5.0, 30.0), "spin": (-150.0, 150.0)}
+    model = _Model(None, None, None, np.zeros(0), np.array([5.0, -150.0]),
+                   np.array([30.0, 150.0]), None)  # fmt: skip
+    flown = []
+
+    def evaluate(z, model):  # loss: distance of the release from (20 m/s, 0 rad/s)
+        z = np.asarray(z)
+        assert z.shape == (8, 2)
+        flown.append(z)
+        u = 1 / (1 + np.exp(-z))
+        loss = np.hypot(5.0 + 25.0 * u[:, 0] - 20.0, -150.0 + 300.0 * u[:, 1])
+        return loss, -loss, None
+
+    u = np.random.default_rng(3 + 1).uniform(1e-6, 1 - 1e-6, size=(19, 2))
+    k = int(np.argmin(np.hypot(5.0 + 25.0 * u[:, 0] - 20.0, -150.0 + 300.0 * u[:, 1])))
+    for workers in (1, 2):
+        flown.clear()
+        pool = _Workers(workers)
+        try:
+            best = _RandomSearch(evaluate, model, free, {"height": 1.5}, bounds, 3, 8, pool)
+            best = best.finish(19)
+        finally:
+            pool.close()
+        assert len(flown) == 3 and best["n"] == 19
+        z = np.log(u / (1 - u))
+        # The chunks in the order they were flown (threads finish in any order); the
+        # padding (copies of a chunk's first row) dropped.
+        rows = np.unique(np.concatenate(flown), axis=0)
+        np.testing.assert_allclose(rows, np.unique(z, axis=0), rtol=1e-15)
+        assert best["throw"]["speed"] == pytest.approx(5.0 + 25.0 * u[k, 0], rel=1e-15)
+        assert best["throw"]["spin"] == pytest.approx(-150.0 + 300.0 * u[k, 1], rel=1e-15)
+        assert best["throw"]["height"] == 1.5
