@@ -86,7 +86,7 @@ def _design_range():
         f"{PROG} demo: designing a maximal-range throw on the {DEFAULT_DISC} disc "
         f"({DESIGN_STARTS} starts x {DESIGN_STEPS} steps, then a random search of the same "
         "budget), and simulating the paper's flights meanwhile; the first run compiles "
-        "its solves: about half a minute, a rerun 10 s",
+        "its solves: about 20 s, a rerun 7 s",
         file=sys.stderr,
         flush=True,
     )
