@@ -34,6 +34,7 @@ it once, as without a store, not twice.
 """
 
 import contextlib
+import contextvars
 import hashlib
 import importlib.metadata
 import os
@@ -48,6 +49,8 @@ _keys: dict[tuple, str] = {}  # what a key was made of -> the key
 _UNEXPORTABLE = object()  # in _loaded: a program jax.export cannot take
 _UNEXPORTABLE_ENTRY = b"frisbee_jax: not exportable\n"  # its entry in the store
 _fingerprint: str | None = None
+# True while this thread runs a stored program that has no custom call (below).
+_no_custom_calls = contextvars.ContextVar("frisbee_jax_no_custom_calls", default=False)
 
 
 def use_store(store) -> None:
@@ -56,6 +59,51 @@ def use_store(store) -> None:
     global _store
     _store = store
     _loaded.clear()
+    if store is not None:
+        _skip_ffi_setup_without_custom_calls()
+
+
+def _skip_ffi_setup_without_custom_calls() -> None:
+    """Lets a stored program with no custom call run without JAX's CPU FFI setup.
+
+    When JAX lowers the call of a deserialised program for the CPU it first sets up
+    the handlers of LAPACK's custom calls (``jax._src.export._export.
+    _ensure_backends_initialized``), which imports SciPy's LAPACK: 0.1 s of every
+    warm command, a 7 % of a warm ``frisbee simulate``.  The flight programs make no
+    custom call at all (no linear algebra, no FFT, no callback), so they need no
+    handler: :class:`_Run` marks such a program's calls, and the setup is skipped
+    during them.  A program with a custom call, or any call made by other code, sets
+    the handlers up as before.  Left alone if this JAX has no such function.
+    """
+    from jax._src.export import _export
+
+    setup = getattr(_export, "_ensure_backends_initialized", None)
+    if setup is None or getattr(setup, "_frisbee_jax", False):
+        return
+
+    def ensure_backends_initialized(platforms):
+        if not _no_custom_calls.get():
+            setup(platforms)
+
+    ensure_backends_initialized._frisbee_jax = True
+    _export._ensure_backends_initialized = ensure_backends_initialized
+
+
+class _Run:
+    """The jitted call of a stored program; ``custom_calls``: whether its serialised
+    form may hold one.  MLIR bytecode names every operation it uses, so a program
+    whose bytes never spell ``custom_call`` has none; the test errs the safe way, as
+    the bytes also hold source locations, where the words can stand in a name."""
+
+    def __init__(self, jitted, custom_calls: bool):
+        self.jitted, self.custom_calls = jitted, custom_calls
+
+    def __call__(self, *leaves):
+        token = _no_custom_calls.set(not self.custom_calls)
+        try:
+            return self.jitted(*leaves)
+        finally:
+            _no_custom_calls.reset(token)
 
 
 def _source_fingerprint() -> str:
@@ -105,15 +153,15 @@ def _key(name: str, treedef, leaves, static) -> str:
     return key
 
 
-def _callable(exported, leaves, n_out: int):
-    """The jitted call of ``exported`` if it takes ``leaves`` and returns ``n_out``
-    arrays, else None."""
+def _callable(exported, data: bytes, leaves, n_out: int):
+    """The jitted call of ``exported`` (serialised as ``data``) if it takes ``leaves``
+    and returns ``n_out`` arrays, else None."""
     import jax
 
     avals = [(tuple(a.shape), a.dtype) for a in exported.in_avals]
     if avals != [(tuple(x.shape), x.dtype) for x in leaves] or len(exported.out_avals) != n_out:
         return None
-    return jax.jit(exported.call)
+    return _Run(jax.jit(exported.call), custom_calls=b"custom_call" in data)
 
 
 def call(name: str, fn, args: tuple, static, out_treedef):
@@ -178,7 +226,7 @@ def _load(key: str, leaves, n_out: int):
             return None
         if data == _UNEXPORTABLE_ENTRY:
             return _UNEXPORTABLE
-        return _callable(jax.export.deserialize(bytearray(data)), leaves, n_out)
+        return _callable(jax.export.deserialize(bytearray(data)), data, leaves, n_out)
     except Exception:  # unreadable, or not a program of this JAX: trace it again
         return None
 
@@ -216,4 +264,4 @@ def _export(key: str, fn, treedef, leaves, out_treedef):
         pass  # not kept: the program still runs
     if exported is None:
         return _UNEXPORTABLE
-    return _callable(exported, leaves, out_treedef.num_leaves)
+    return _callable(exported, data, leaves, out_treedef.num_leaves)

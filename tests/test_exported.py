@@ -206,4 +206,28 @@ def test_fresh_arrays_and_a_programs_results_run_one_compiled_program(store):
     np.testing.assert_array_equal(x, [0.0, 8.0, 16.0])
     assert int(y) == 4
     (run,) = _exported._loaded.values()
-    assert run._cache_size() == 1
+    assert run.jitted._cache_size() == 1
+
+
+def test_only_a_program_that_calls_lapack_sets_it_up(store, monkeypatch):
+    # JAX sets up LAPACK's handlers (importing SciPy's LAPACK, 0.1 s) before it lowers
+    # the call of any deserialised CPU program; the flight programs make no custom
+    # call and skip it, a program that solves a linear system does not.
+    from jax._src.lax import linalg
+
+    calls, setup = [], linalg.initialize_lapack
+    monkeypatch.setattr(linalg, "initialize_lapack", lambda: (calls.append(1), setup()))
+    for _ in range(2):  # exported, then loaded as in a new process
+        _exported._loaded.clear()
+        np.testing.assert_array_equal(_call_double(np.arange(3.0))[0], [0.0, 2.0, 4.0])
+    assert calls == []
+
+    def solve(a, b):
+        return jax.numpy.linalg.solve(a, b), b
+
+    args = (2.0 * jax.numpy.eye(3), jax.numpy.ones(3))
+    for n in (1, 2):
+        _exported._loaded.clear()
+        x, _ = _exported.call("test.solve", solve, args, "static", _PAIR)
+        np.testing.assert_allclose(x, [0.5, 0.5, 0.5], rtol=1e-15)
+        assert len(calls) == n
