@@ -349,7 +349,8 @@ def design_throw(
             the objectives measured (design/decisions.md D21).
         seed: random seed of the starts and of the random search.
         settings: the solver settings (default :data:`~frisbee_jax.settings.DESIGN`:
-            rtol = atol = 1e-6, the objectives on a 0.05 s grid, a 4096-step budget,
+            rtol = atol = 1e-6, the objectives on a 0.05 s grid (stepped without it where
+            they need only the landing, ``Objective.grid``), a 4096-step budget,
             forward-mode derivatives).  Its ``adjoint`` picks how the gradient is
             taken: ``"forward"`` (``jax.jacfwd``, one tangent per free field) or
             ``"reverse"`` (``jax.value_and_grad`` with diffrax's checkpointing).
@@ -401,7 +402,7 @@ def design_throw(
         schedule = optax.cosine_decay_schedule(float(learning_rate), max(int(steps), 1), 0.05)
     fixed_names = tuple(sorted(fixed))
     run_step, evaluate = _builders(
-        jax.tree.structure(objective), free, fixed_names, settings, optimizer
+        jax.tree.structure(objective), objective.grid, free, fixed_names, settings, optimizer
     )
     fixed_values = jnp.asarray([float(fixed[f]) for f in fixed_names], dtype)
     lo = np.array([float(bounds[f][0]) for f in free])
@@ -604,15 +605,22 @@ def _with_learning_rate(opt_state, lr):
 
 
 @functools.lru_cache(maxsize=16)
-def _builders(objective_structure, free, fixed_names, settings, optimizer):
+def _builders(objective_structure, grid, free, fixed_names, settings, optimizer):
     """The jitted, vmapped update step and evaluation of one design problem.  Cached by
     structure, so designs with new values (model, objective numbers, bounds, fixed
     values, learning rate, step budget) do not recompile."""
     # objective_structure: a key only (of this cache and of the store's entries); the
-    # objective itself comes in with the model.
+    # objective itself comes in with the model.  grid: whether its value reads the
+    # output grid (Objective.grid).
     default_optimizer = optimizer is _DEFAULT_OPTIMIZER
+    # An objective of the landing alone (range, target) is stepped on flights without
+    # the output grid: the same solve and the same landing (the grid's points are
+    # interpolated, never stepped to), without saving ~100 grid rows with their
+    # tangents, 15-30 % of a forward-mode step (design/decisions.md D24).  The
+    # evaluation keeps the grid, for the outcomes and the report of the optimum.
+    step_settings = settings if grid else settings.replace(dt=None)
 
-    def flight(z, model):
+    def flight(z, model, settings=settings):
         fixed = dict(zip(fixed_names, model.fixed_values, strict=True))
         throw = _make_throw(z, free, fixed, model.lo, model.hi)
         y0 = throw.to_state().to_array()
@@ -622,7 +630,7 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
         return traj, y0
 
     def loss_fn(z, model):
-        traj, y0 = flight(z, model)
+        traj, y0 = flight(z, model, step_settings)
         return model.objective.loss(traj, y0), traj.status
 
     if settings.adjoint == "forward":
@@ -686,7 +694,7 @@ def _builders(objective_structure, free, fixed_names, settings, optimizer):
         return step, evaluate_all
     # Through the store of traced programs when the command line set one up
     # (_exported.py): a later `frisbee design` runs these without tracing them.
-    key = (str(objective_structure), free, fixed_names, settings)
+    key = (str(objective_structure), grid, free, fixed_names, settings)
     leaf = jax.tree.structure(0)
     evaluated = jax.tree_util.treedef_tuple((leaf, leaf, trajectory_tree(), leaf, outcomes_tree()))
 

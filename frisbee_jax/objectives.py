@@ -50,7 +50,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from ._arrays import as_float
-from .outcomes import OUTCOME_NAMES, flight_outcomes
+from .outcomes import OUTCOME_NAMES, end_outcomes, flight_outcomes
 from .state import IX, IY, IZ
 
 __all__ = ["Objective", "Range", "Target", "Curve", "Hover", "Combined", "Constraint"]
@@ -98,6 +98,11 @@ class Objective(eqx.Module):
     unit: eqx.AbstractVar[str]
     sense: eqx.AbstractVar[str]
 
+    grid: ClassVar[bool] = True
+    """Whether :meth:`value` reads the flight's output grid (``ts``, ``ys``); False
+    where it needs only the end of the flight (``t_final``, ``y_final``, as from
+    ``simulate(..., dt=None)``), so that a design solves its steps without a grid."""
+
     @abc.abstractmethod
     def value(self, trajectory, y0):
         """The objective's value for a flight, in natural units (:attr:`unit`)."""
@@ -140,8 +145,10 @@ class Range(Objective):
     unit: ClassVar[str] = "m"
     sense: ClassVar[str] = "max"
 
+    grid: ClassVar[bool] = False
+
     def value(self, trajectory, y0):
-        return flight_outcomes(trajectory, y0).range
+        return end_outcomes(trajectory, y0).range
 
 
 @final
@@ -166,8 +173,10 @@ class Target(Objective):
     def __check_init__(self):
         _check_numbers(self, finite=("x", "y", "time_weight"), positive=("flight_time",))
 
+    grid: ClassVar[bool] = False
+
     def value(self, trajectory, y0):
-        o = flight_outcomes(trajectory, y0)
+        o = end_outcomes(trajectory, y0)
         miss = (o.x_land - self.x) ** 2 + (o.y_land - self.y) ** 2
         if self.flight_time is not None:
             miss = miss + self.time_weight * (o.t_land - self.flight_time) ** 2
@@ -299,6 +308,10 @@ class Constraint(Objective):
     def label(self) -> str:
         return f"{self.outcome} penalty"
 
+    @property
+    def grid(self) -> bool:
+        return self.outcome in ("max_height", "heading_change")
+
     def __check_init__(self):
         if self.outcome not in OUTCOME_NAMES:
             raise ValueError(f"unknown outcome {self.outcome!r}; expected one of {OUTCOME_NAMES}")
@@ -312,7 +325,8 @@ class Constraint(Objective):
         _check_numbers(self, finite=("lower", "upper", "weight"))
 
     def value(self, trajectory, y0):
-        v = getattr(flight_outcomes(trajectory, y0), self.outcome)
+        outcomes = flight_outcomes if self.grid else end_outcomes
+        v = getattr(outcomes(trajectory, y0), self.outcome)
         p = 0.0
         if self.lower is not None:
             p = p + jnp.maximum(0.0, self.lower - v) ** 2
@@ -338,6 +352,10 @@ class Combined(Objective):
     @property
     def name(self):
         return " + ".join(f"{float(w):g}*{o.name}" for w, o in self.terms)
+
+    @property
+    def grid(self) -> bool:
+        return any(o.grid for _, o in self.terms)
 
     def value(self, trajectory, y0):
         return sum(w * o.loss(trajectory, y0) for w, o in self.terms)

@@ -190,6 +190,21 @@ def flight_outcomes(trajectory: Trajectory, state0: State | Float[Array, "12"]) 
     )
 
 
+def end_outcomes(trajectory: Trajectory, state0) -> Outcomes:
+    """The outcomes of a flight that need only its end (``t_final``, ``y_final``): the
+    landing time and point, range, lateral, time aloft and status, equal to those of
+    :func:`flight_outcomes`; ``max_height`` and ``heading_change`` (which need the
+    output grid) are NaN.  For objectives of the landing alone, whose design steps then
+    solve without an output grid (``Objective.grid``)."""
+    y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
+    v0 = T_NB(y0[IPHI], y0[ITHETA]) @ y0[VELOCITY]
+    xy = slice(IX, IY + 1)
+    nan = jnp.full((), jnp.nan, trajectory.t_final.dtype)
+    return release_outcomes(
+        trajectory.y_final[xy], trajectory.t_final, y0[xy], v0[:2], nan, nan, trajectory.status
+    )
+
+
 def heading_turn(vx0, vy0, vx1, vy1):
     """The turn of the horizontal velocity from (vx0, vy0) to (vx1, vy1), in
     (−π, π] [rad], positive counter-clockwise; 0 where either is zero."""

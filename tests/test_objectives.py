@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import frisbee_jax as fj
-from frisbee_jax.outcomes import flight_outcomes
+from frisbee_jax.outcomes import end_outcomes, flight_outcomes
 from tests.helpers import OBJECTIVES
 
 ULTRASTAR = fj.disc_preset("ultrastar")
@@ -48,6 +48,37 @@ def test_formulas_from_the_outcomes():
         sign = -1.0 if obj.sense == "max" else 1.0
         assert float(losses[name]) == pytest.approx(sign * values[name], rel=1e-14)
     assert OBJECTIVES["combined"].name == "1*range + 0.5*target"
+
+
+@jax.jit
+def _with_and_without_grid(p):
+    throw = fj.Throw(**dict(zip(FIELDS, p, strict=True)))
+    y0 = throw.to_state().to_array()
+    fly = dict(t_end=10.0, ground=True, rtol=1e-10, atol=1e-10)
+    args = (y0, ULTRASTAR.coefficients, ULTRASTAR.disc)
+    gridded, bare = fj.simulate(*args, dt=0.02, **fly), fj.simulate(*args, dt=None, **fly)
+    losses = {
+        n: (o.loss(gridded, y0), o.loss(bare, y0)) for n, o in OBJECTIVES.items() if not o.grid
+    }
+    return losses, flight_outcomes(gridded, y0), end_outcomes(bare, y0)
+
+
+def test_objectives_of_the_landing_alone_need_no_grid():
+    # A design steps these objectives on flights without the output grid: the same
+    # loss as on the gridded flight (the grid is interpolated, never stepped to).
+    assert {n for n, o in OBJECTIVES.items() if not o.grid} == {
+        "range", "target with flight time", "combined"
+    }  # fmt: skip
+    assert fj.Constraint("range", lower=20.0).grid is False
+    assert (fj.Range() + fj.Hover(x=1.0, y=0.0, radius=1.0)).grid is True
+    losses, full, end = _with_and_without_grid(jnp.asarray(P0))
+    for name, (gridded, bare) in losses.items():  # to rounding: XLA may fuse either way
+        assert float(bare) == pytest.approx(float(gridded), rel=1e-13, abs=0.0), name
+    assert int(end.status) == int(full.status) == fj.Status.LANDED
+    for field in ("t_land", "x_land", "y_land", "range", "lateral", "time_aloft"):
+        expected = float(getattr(full, field))
+        assert float(getattr(end, field)) == pytest.approx(expected, rel=1e-13, abs=1e-14), field
+    assert np.isnan(end.max_height) and np.isnan(end.heading_change)  # they need the grid
 
 
 def _straight_line(speed, dt, y=1.0, z=1.5):
