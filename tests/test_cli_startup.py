@@ -80,6 +80,29 @@ def test_help_of_every_command_imports_no_jax():
     assert report == expected  # [exit code, *heavy modules loaded so far]
 
 
+def test_the_entry_point_ends_at_once_with_its_whole_output_and_status(capsys):
+    # After a command that imported JAX, the entry point ends the process without
+    # Python's teardown (0.3-0.4 s): stdout whole, the status kept, no exit handler run.
+    assert cli.main(["discs"]) == 0
+    listing = capsys.readouterr().out
+    proc = subprocess.run(
+        [sys.executable, "-m", "frisbee_jax.cli", "discs"],
+        capture_output=True, text=True, timeout=300, cwd=ROOT, env=_clean_env(),
+    )  # fmt: skip
+    assert (proc.returncode, proc.stdout) == (0, listing), proc.stderr
+    proc = _python("""
+        import atexit, sys
+        import jax
+        from frisbee_jax.cli import main
+        atexit.register(print, "teardown")
+        sys.argv = ["frisbee", "discs", "--no-such-option"]
+        main()
+        print("not reached")
+    """)
+    assert proc.returncode == 2 and "unrecognized arguments: --no-such-option" in proc.stderr
+    assert proc.stdout == ""
+
+
 def test_the_modules_of_stored_programs_import_no_solver_library():
     # A warm command runs its stored programs (frisbee_jax/_exported.py) without tracing;
     # diffrax (0.2 s of imports) is imported only where a solve is traced, interpax

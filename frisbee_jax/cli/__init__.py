@@ -15,7 +15,9 @@ their one-line help), and the parsers take the library's names from :mod:`._name
 As the process's entry point (``argv`` None), ``main`` also sets
 ``EQX_ON_ERROR=nan`` (unless set), turns on JAX's persistent compilation cache
 (:mod:`._cache`) and, for ``frisbee sweep``, exposes one host device per core;
-``main([...])`` called from Python leaves them to the caller.
+``main([...])`` called from Python leaves them to the caller.  The entry point also
+ends the process as soon as a command is done, without Python's slow teardown of
+JAX (:func:`_exit_now`, design/decisions.md D25).
 """
 
 import importlib
@@ -150,7 +152,35 @@ def _run_programs_inline() -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Runs the ``frisbee`` command line; returns the exit status."""
+    """Runs the ``frisbee`` command line; returns the exit status.
+
+    As the process's entry point (``argv`` None), once a command that imported JAX
+    is done, it ends the process at once with that status (:func:`_exit_now`)."""
+    entry_point = argv is None
+    code = _main(argv)
+    if entry_point and "jax" in sys.modules:
+        _exit_now(code)
+    return code
+
+
+def _exit_now(code: int) -> None:
+    """Flushes stdout and stderr and ends the process with ``code``, skipping Python's
+    teardown.  After a command's work is done and written (every file of ours is
+    written whole and closed, every thread pool closed), what is left is JAX's
+    clean-up and the interpreter's: releasing the compiled programs, the CPU
+    client and its threads, and every module, 0.3-0.4 s of each command measured
+    here (a warm ``frisbee simulate`` ends 0.3 s after its last line), which does
+    nothing for the user.  A command that fails with an unexpected exception takes
+    Python's usual way out, with its traceback."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing left to say
+            pass
+    os._exit(code)
+
+
+def _main(argv: list[str] | None) -> int:
     entry_point = argv is None
     argv = sys.argv[1:] if argv is None else list(argv)
     if entry_point:
