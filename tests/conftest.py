@@ -30,6 +30,7 @@ unchanged; the two checks that compared two programs bit for bit compare them to
 1e-13).
 """
 
+import gc
 import os
 from pathlib import Path
 
@@ -54,6 +55,21 @@ X64 = os.environ.get("FRISBEE_TEST_X64", "1") != "0"
 jax.config.update("jax_enable_x64", X64)
 # No implicit promotions between array dtypes in the library (Python scalars stay weak).
 jax.config.update("jax_numpy_dtype_promotion", "strict")
+
+import diffrax  # noqa: E402, F401  (imported before the gc.freeze below)
+
+import frisbee_jax.design  # noqa: E402, F401
+import frisbee_jax.fit  # noqa: E402, F401
+
+# The suite traces hundreds of solves, each allocating millions of short-lived
+# objects; with Python's default thresholds the cyclic collector walked the
+# modules' objects again and again.  As in the command line (frisbee_jax/cli,
+# design/decisions.md D26) it runs after every 100,000 net allocations, and the
+# objects of the imported libraries are frozen out of its scans: tests/test_outcomes.py
+# and tests/test_fit.py took 35-38 s against 37-42 s with the threshold alone and
+# 32-36 s with the freeze as well (interleaved, warm compilation cache).
+gc.set_threshold(100_000, 50, 100)
+gc.freeze()
 
 
 # --- distribution over the pytest-xdist workers (pyproject: --dist loadgroup) -------

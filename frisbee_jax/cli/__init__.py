@@ -157,10 +157,25 @@ def main(argv: list[str] | None = None) -> int:
     As the process's entry point (``argv`` None), once a command that imported JAX
     is done, it ends the process at once with that status (:func:`_exit_now`)."""
     entry_point = argv is None
+    if entry_point:
+        _collect_garbage_rarely()
     code = _main(argv)
     if entry_point and "jax" in sys.modules:
         _exit_now(code)
     return code
+
+
+def _collect_garbage_rarely() -> None:
+    """Python's cyclic garbage collector runs after every 100,000 net allocations
+    instead of 700, and scans its oldest generation a tenth as often.  Tracing a
+    solve allocates millions of short-lived objects among the hundreds of thousands
+    that JAX's modules keep, and with the default thresholds the collector walked
+    them all again and again: 0.45 s of a cold ``frisbee simulate``, 1.0 s of a cold
+    ``frisbee design range``, 0.15 s of a warm run (design/decisions.md D26).  The
+    process is short-lived and its cycles are freed all the same, in fewer passes."""
+    import gc
+
+    gc.set_threshold(100_000, 50, 100)
 
 
 def _exit_now(code: int) -> None:
