@@ -15,6 +15,7 @@ ULTRASTAR = fj.disc_preset("ultrastar")
 FIELDS = ("speed", "launch_angle", "nose", "roll", "spin", "height")
 P0 = np.array([14.0, 0.1, 0.05, -0.1, -60.0, 1.0])
 TIGHT = dict(t_end=10.0, dt=0.02, ground=True, rtol=1e-12, atol=1e-12)
+_TRAJECTORY_FIELDS = ("t_final", "y_final", "landed", "status", "n_steps")
 
 
 def _flight(p):
@@ -28,11 +29,15 @@ def _values_and_losses(p):
     traj, y0 = _flight(p)
     values = {name: obj.value(traj, y0) for name, obj in OBJECTIVES.items()}
     losses = {name: obj.loss(traj, y0) for name, obj in OBJECTIVES.items()}
-    return flight_outcomes(traj, y0), values, losses
+    # The same flight's end without its grid rows, as simulate(..., dt=None) gives it.
+    no_rows = dict(ts=jnp.zeros((0,), traj.ts.dtype), ys=jnp.zeros((0, 12), traj.ys.dtype))
+    bare = fj.Trajectory(**{**{f: getattr(traj, f) for f in _TRAJECTORY_FIELDS}, **no_rows})
+    bare_losses = {name: obj.loss(bare, y0) for name, obj in OBJECTIVES.items() if not obj.grid}
+    return flight_outcomes(traj, y0), values, losses, bare_losses, end_outcomes(bare, y0)
 
 
 def test_formulas_from_the_outcomes():
-    o, values, losses = _values_and_losses(jnp.asarray(P0))
+    o, values, losses, _, _ = _values_and_losses(jnp.asarray(P0))
     x, y, t = float(o.x_land), float(o.y_land), float(o.t_land)
     values = {name: float(v) for name, v in values.items()}
     assert values["range"] == pytest.approx(float(o.range), rel=1e-14)
@@ -50,33 +55,22 @@ def test_formulas_from_the_outcomes():
     assert OBJECTIVES["combined"].name == "1*range + 0.5*target"
 
 
-@jax.jit
-def _with_and_without_grid(p):
-    throw = fj.Throw(**dict(zip(FIELDS, p, strict=True)))
-    y0 = throw.to_state().to_array()
-    fly = dict(t_end=10.0, ground=True, rtol=1e-10, atol=1e-10)
-    args = (y0, ULTRASTAR.coefficients, ULTRASTAR.disc)
-    gridded, bare = fj.simulate(*args, dt=0.02, **fly), fj.simulate(*args, dt=None, **fly)
-    losses = {
-        n: (o.loss(gridded, y0), o.loss(bare, y0)) for n, o in OBJECTIVES.items() if not o.grid
-    }
-    return losses, flight_outcomes(gridded, y0), end_outcomes(bare, y0)
-
-
 def test_objectives_of_the_landing_alone_need_no_grid():
-    # A design steps these objectives on flights without the output grid: the same
-    # loss as on the gridded flight (the grid is interpolated, never stepped to).
+    # A design steps these objectives on flights without the output grid (diffrax only
+    # interpolates the grid: the same steps and landing, decisions.md D24).  Here the
+    # flight's own end without its grid rows: the same losses and landing outcomes.
     assert {n for n, o in OBJECTIVES.items() if not o.grid} == {
         "range", "target with flight time", "combined"
     }  # fmt: skip
     assert fj.Constraint("range", lower=20.0).grid is False
     assert (fj.Range() + fj.Hover(x=1.0, y=0.0, radius=1.0)).grid is True
-    losses, full, end = _with_and_without_grid(jnp.asarray(P0))
-    for name, (gridded, bare) in losses.items():  # to rounding: XLA may fuse either way
-        assert float(bare) == pytest.approx(float(gridded), rel=1e-13, abs=0.0), name
-    assert int(end.status) == int(full.status) == fj.Status.LANDED
+    o, _, losses, bare_losses, end = _values_and_losses(jnp.asarray(P0))
+    assert set(bare_losses) == {n for n, obj in OBJECTIVES.items() if not obj.grid}
+    for name, bare in bare_losses.items():  # to rounding: XLA may fuse either way
+        assert float(bare) == pytest.approx(float(losses[name]), rel=1e-13, abs=0.0), name
+    assert int(end.status) == int(o.status) == fj.Status.LANDED
     for field in ("t_land", "x_land", "y_land", "range", "lateral", "time_aloft"):
-        expected = float(getattr(full, field))
+        expected = float(getattr(o, field))
         assert float(getattr(end, field)) == pytest.approx(expected, rel=1e-13, abs=1e-14), field
     assert np.isnan(end.max_height) and np.isnan(end.heading_change)  # they need the grid
 
