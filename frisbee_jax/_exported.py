@@ -69,7 +69,7 @@ def _skip_ffi_setup_without_custom_calls() -> None:
     When JAX lowers the call of a deserialised program for the CPU it first sets up
     the handlers of LAPACK's custom calls (``jax._src.export._export.
     _ensure_backends_initialized``), which imports SciPy's LAPACK: 0.1 s of every
-    warm command, a 7 % of a warm ``frisbee simulate``.  The flight programs make no
+    warm command, 7 % of a warm ``frisbee simulate``.  The flight programs make no
     custom call at all (no linear algebra, no FFT, no callback), so they need no
     handler: :class:`_Run` marks such a program's calls, and the setup is skipped
     during them.  A program with a custom call, or any call made by other code, sets

@@ -616,7 +616,7 @@ def _builders(objective_structure, grid, free, fixed_names, settings, optimizer)
     # An objective of the landing alone (range, target) is stepped on flights without
     # the output grid: the same solve and the same landing (the grid's points are
     # interpolated, never stepped to), without saving ~100 grid rows with their
-    # tangents, 15-30 % of a forward-mode step (design/decisions.md D24).  The
+    # tangents, 7-12 % of a forward-mode step (design/decisions.md D24).  The
     # evaluation keeps the grid, for the outcomes and the report of the optimum.
     step_settings = settings if grid else settings.replace(dt=None)
 

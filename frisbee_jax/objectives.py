@@ -144,7 +144,6 @@ class Range(Objective):
     label: ClassVar[str] = "range"
     unit: ClassVar[str] = "m"
     sense: ClassVar[str] = "max"
-
     grid: ClassVar[bool] = False
 
     def value(self, trajectory, y0):
@@ -169,11 +168,10 @@ class Target(Objective):
     label: ClassVar[str] = "squared miss"
     unit: ClassVar[str] = "m^2"
     sense: ClassVar[str] = "min"
+    grid: ClassVar[bool] = False
 
     def __check_init__(self):
         _check_numbers(self, finite=("x", "y", "time_weight"), positive=("flight_time",))
-
-    grid: ClassVar[bool] = False
 
     def value(self, trajectory, y0):
         o = end_outcomes(trajectory, y0)

@@ -183,11 +183,7 @@ def flight_outcomes(trajectory: Trajectory, state0: State | Float[Array, "12"]) 
     )
     heading_change = jnp.sum(dpsi)
 
-    v0 = T_NB(y0[IPHI], y0[ITHETA]) @ y0[VELOCITY]
-    xy = slice(IX, IY + 1)
-    return release_outcomes(
-        y_final[xy], t_final, y0[xy], v0[:2], max_height, heading_change, trajectory.status
-    )
+    return _at_the_end(trajectory, y0, max_height, heading_change)
 
 
 def end_outcomes(trajectory: Trajectory, state0) -> Outcomes:
@@ -197,12 +193,19 @@ def end_outcomes(trajectory: Trajectory, state0) -> Outcomes:
     output grid) are NaN.  For objectives of the landing alone, whose design steps then
     solve without an output grid (``Objective.grid``)."""
     y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
+    nan = jnp.full((), jnp.nan, trajectory.t_final.dtype)
+    return _at_the_end(trajectory, y0, nan, nan)
+
+
+def _at_the_end(trajectory: Trajectory, y0, max_height, heading_change) -> Outcomes:
+    """:func:`release_outcomes` of a flight from the release state ``y0`` to the end of
+    ``trajectory``, with its apex and turn."""
     v0 = T_NB(y0[IPHI], y0[ITHETA]) @ y0[VELOCITY]
     xy = slice(IX, IY + 1)
-    nan = jnp.full((), jnp.nan, trajectory.t_final.dtype)
     return release_outcomes(
-        trajectory.y_final[xy], trajectory.t_final, y0[xy], v0[:2], nan, nan, trajectory.status
-    )
+        trajectory.y_final[xy], trajectory.t_final, y0[xy], v0[:2], max_height,
+        heading_change, trajectory.status,
+    )  # fmt: skip
 
 
 def heading_turn(vx0, vy0, vx1, vy1):

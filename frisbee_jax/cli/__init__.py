@@ -184,7 +184,7 @@ def _exit_now(code: int) -> None:
     written whole and closed, every thread pool closed), what is left is JAX's
     clean-up and the interpreter's: releasing the compiled programs, the CPU
     client and its threads, and every module, 0.3-0.4 s of each command measured
-    here (a warm ``frisbee simulate`` ends 0.3 s after its last line), which does
+    here (a warm ``frisbee simulate`` ended 0.3 s after its last line), which does
     nothing for the user.  A command that fails with an unexpected exception takes
     Python's usual way out, with its traceback."""
     for stream in (sys.stdout, sys.stderr):
