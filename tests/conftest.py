@@ -41,7 +41,13 @@ os.environ.setdefault(
     "JAX_COMPILATION_CACHE_DIR",
     str(Path(__file__).resolve().parent.parent / ".pytest_cache" / "jax"),
 )
-os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.2")
+# Every compiled program is stored, however quick its compile, as in the command line
+# (frisbee_jax/cli/_cache.py).  The suite compiles about 900 programs in under 0.2 s
+# each (eager operations on new shapes, small jitted helpers: 16 s of a serial run
+# with a warm cache), and a stored one loads in a few milliseconds.  Measured on
+# -m "not slow" (one run each, 2026-12-17, load about 2): from an empty cache 149 s
+# with a 0.2 s threshold against 136 s with none; warm 97 s against 91 s.
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
 COMPILE_FLAGS = {"--xla_cpu_use_fusion_emitters": "false", "--xla_backend_optimization_level": "0"}
 for _flag, _value in COMPILE_FLAGS.items():
     if _flag not in os.environ.get("XLA_FLAGS", ""):
@@ -79,17 +85,28 @@ gc.freeze()
 # that the six notebooks (a third of the suite's work) spread over the workers instead
 # of queueing on one.  Units start in the order of the items, longest first: the
 # notebooks and the files listed in LONGEST_FIRST, then the rest in file order.
+# LONGEST_FIRST ranks the files by their measured time (2026-12-17, junit XML): the
+# tests of -m "not slow" from an empty cache plus the slow ones from a full run.  On
+# those times the two workers' shares of -m "not slow" come out at 130 and 130 s,
+# against 126 and 134 s in the order before.
 LONGEST_FIRST = (
     "test_notebooks.py",
-    "test_cli_design.py",
+    "test_sweep.py",
     "test_tables.py",
-    "test_cli_simulate.py",
     "test_cli_fit.py",
-    "test_cli_sweep.py",
-    "test_dynamics.py",
-    "test_cli_startup.py",
-    "test_checks.py",
+    "test_exported.py",
+    "test_outcomes.py",
+    "test_simulation.py",
+    "test_cli_sweep_resume.py",
     "test_fit.py",
+    "test_cli_simulate.py",
+    "test_design.py",
+    "test_dynamics.py",
+    "test_thesis_model.py",
+    "test_cli_design.py",
+    "test_cli_demo.py",
+    "test_wind.py",
+    "test_cli_startup.py",
 )
 NOTEBOOKS_LONGEST_FIRST = (
     "03_throw_design.ipynb",

@@ -167,6 +167,9 @@ def test_the_result_is_a_module_of_arrays(single):
     ]
 
 
+# Slow: the one fit of three flights, a program of its own (10-12 s of a run from an
+# empty cache, the longest test of -m "not slow" before it was marked).
+@pytest.mark.slow
 def test_many_flights_share_coefficients_and_shrink_errors(single):
     one, _ = single
     a, b, c = _releases()
