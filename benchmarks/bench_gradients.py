@@ -11,7 +11,9 @@ through its sigmoid bounds, the ``Range`` loss):
 
 each for one throw and for a batch of 8, vmapped (``jax.vmap``) and mapped
 (``lax.map``, one throw after another: how ``design_throw`` solves its starts).
-Per case: the time to the first result (trace + compile + run) and the median run time after it.
+Per case: the time to the first result (trace + compile + run), in a fresh process
+each; and the run times of the three programs of a batching side by side in one
+process, interleaved (5 rounds of 7 calls of each), their medians compared.
 Targets: value-and-gradient <= 3x the forward solve for one throw, <= 5x for 8;
 time to the first gradient <= 3x that of the forward solve.
 
@@ -39,55 +41,87 @@ PY = ROOT / ".venv" / "bin" / "python"
 FRISBEE = ROOT / ".venv" / "bin" / "frisbee"
 THROW = "speed=14,launch_angle=0.1,nose=0.05,roll=0,spin=-60,height=1.0"
 
-CASE = r"""
+SETUP = r"""
 import json, statistics, sys, time
-t_import = time.perf_counter()
 import jax, jax.numpy as jnp
 jax.config.update("jax_enable_x64", True)
 import frisbee_jax as fj
 from frisbee_jax import design as D
 from frisbee_jax.settings import DESIGN
 
-mode, batch, batching = sys.argv[1], int(sys.argv[2]), sys.argv[3]
 preset = fj.disc_preset("ultrastar")
 free = D.DESIGN_FIELDS
 lo = jnp.array([D.DEFAULT_BOUNDS[f][0] for f in free])
 hi = jnp.array([D.DEFAULT_BOUNDS[f][1] for f in free])
-settings = DESIGN.replace(adjoint="reverse" if mode == "grad" else "forward")
 objective = fj.Range()
 
-def loss(z):
-    y0 = D._make_throw(z, free, {}, lo, hi).to_state().to_array()
-    traj = fj.simulate(y0, preset.coefficients, preset.disc, settings=settings)
-    return objective.loss(traj, y0)
 
-if mode == "forward":
-    f = loss
-elif mode == "grad":
-    f = jax.value_and_grad(loss)
-else:
-    def f(z):
-        g, value = jax.jacfwd(lambda z: (loss(z),) * 2, has_aux=True)(z)
-        return value, g
-if batch == 1:
-    g = jax.jit(f)
-elif batching == "map":  # one throw after another, as design_throw solves its starts
-    g = jax.jit(lambda z: jax.lax.map(f, z))
-else:
-    g = jax.jit(jax.vmap(f))
-# Releases spread over the bounds (the middle, and around it for a batch).
-z = jnp.linspace(-0.6, 0.6, batch)[:, None] + jnp.linspace(-0.3, 0.3, len(free))
-z = z if batch > 1 else z[0]
-start = time.perf_counter()
-jax.block_until_ready(g(z))
-first = time.perf_counter() - start
-runs = []
-for k in range(7):
+def program(mode, batch, batching):
+    settings = DESIGN.replace(adjoint="reverse" if mode == "grad" else "forward")
+
+    def loss(z):
+        y0 = D._make_throw(z, free, {}, lo, hi).to_state().to_array()
+        traj = fj.simulate(y0, preset.coefficients, preset.disc, settings=settings)
+        return objective.loss(traj, y0)
+
+    if mode == "forward":
+        f = loss
+    elif mode == "grad":
+        f = jax.value_and_grad(loss)
+    else:
+        def f(z):
+            g, value = jax.jacfwd(lambda z: (loss(z),) * 2, has_aux=True)(z)
+            return value, g
+    if batch == 1:
+        return jax.jit(f)
+    if batching == "map":  # one throw after another, as design_throw solves its starts
+        return jax.jit(lambda z: jax.lax.map(f, z))
+    return jax.jit(jax.vmap(f))
+
+
+def releases(batch):
+    # Releases spread over the bounds (the middle, and around it for a batch).
+    z = jnp.linspace(-0.6, 0.6, batch)[:, None] + jnp.linspace(-0.3, 0.3, len(free))
+    return z if batch > 1 else z[0]
+
+
+def timed_call(g, z):
     t = time.perf_counter()
-    jax.block_until_ready(g(z + 1e-3 * (k + 1)))
-    runs.append(time.perf_counter() - t)
-print(json.dumps({"first": first, "run": statistics.median(runs)}))
+    jax.block_until_ready(g(z))
+    return time.perf_counter() - t
 """
+
+# The time to the first result of one program: a fresh process each.
+FIRST = (
+    SETUP
+    + r"""
+mode, batch, batching = sys.argv[1], int(sys.argv[2]), sys.argv[3]
+g, z = program(mode, batch, batching), releases(batch)
+print(json.dumps({"first": timed_call(g, z)}))
+"""
+)
+
+# The run times of the three programs of one batching, in one process, interleaved:
+# ROUNDS rounds, each of CALLS calls of every program in turn.  In fresh processes
+# the forward solve of one throw took 1.12 ms in one run and 0.55 ms in another 35
+# minutes later (2026-12-17), which moved the one-throw ratio from 2.3x to 5.2x;
+# side by side, such swings hit every program alike.
+ROUNDS, CALLS = 5, 7
+RUNS = (
+    SETUP
+    + rf"""
+batch, batching = int(sys.argv[1]), sys.argv[2]
+z = releases(batch)
+programs = {{mode: program(mode, batch, batching) for mode in ("forward", "jacfwd", "grad")}}
+for g in programs.values():
+    timed_call(g, z)  # compile
+times = {{mode: [] for mode in programs}}
+for r in range({ROUNDS}):
+    for mode, g in programs.items():
+        times[mode].append([timed_call(g, z + 1e-3 * (k + 1)) for k in range({CALLS})])
+print(json.dumps(times))
+"""
+)
 
 
 def load() -> str:
@@ -100,34 +134,54 @@ def clean_env(**extra):
     return env | {"MPLBACKEND": "Agg", "EQX_ON_ERROR": "nan"} | extra
 
 
+def _python(script, *argv):
+    out = subprocess.run([str(PY), "-c", script, *map(str, argv)], env=clean_env(),
+                         capture_output=True, text=True, cwd=ROOT)  # fmt: skip
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr[-3000:])
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def part1():
-    print("== Part 1: the cost of a gradient (fresh processes, no persistent cache)")
+    print("== Part 1: the cost of a gradient (no persistent cache)")
     print(f"   load average before: {load()}", flush=True)
-    results = {}
-    cases = [(1, "-", m) for m in ("forward", "jacfwd", "grad")]
-    cases += [(8, b, m) for b in ("vmap", "map") for m in ("forward", "jacfwd", "grad")]
-    for batch, batching, mode in cases:
-        out = subprocess.run([str(PY), "-c", CASE, mode, str(batch), batching],
-                             env=clean_env(), capture_output=True, text=True, cwd=ROOT)  # fmt: skip
-        if out.returncode != 0:
-            raise RuntimeError(out.stderr[-3000:])
-        r = json.loads(out.stdout.strip().splitlines()[-1])
-        results[mode, batch, batching] = r
-        print(f"   {mode:8s} batch {batch} {batching:4s}: first {r['first']:6.2f} s, "
-              f"run {r['run'] * 1e3:8.2f} ms   (load {load()})", flush=True)  # fmt: skip
-    print("   ratios to the forward solve of the same batch (for 8: also to the vmapped one):")
+    batchings = [(1, "-"), (8, "vmap"), (8, "map")]
+    modes = ("forward", "jacfwd", "grad")
+    first, runs = {}, {}
+    for batch, batching in batchings:
+        for mode in modes:  # each first result in a fresh process
+            first[mode, batch, batching] = _python(FIRST, mode, batch, batching)["first"]
+        # The run times side by side, in one process.
+        times = _python(RUNS, batch, batching)
+        for mode in modes:
+            runs[mode, batch, batching] = times[mode]
+        print(f"   batch {batch} {batching:4s}: first " + ", ".join(
+            f"{m} {first[m, batch, batching]:.2f} s" for m in modes) + "; run (median) " +
+            ", ".join(f"{m} {1e3 * _median(runs[m, batch, batching]):.2f} ms" for m in modes)
+            + f"   (load {load()})", flush=True)  # fmt: skip
+    print(f"   ratios to the forward solve of the same batch (for 8: also to the vmapped one);"
+          f" run: the median of {ROUNDS} x {CALLS} interleaved calls each, with the range of"
+          f" the {ROUNDS} rounds' ratios:")  # fmt: skip
     for batch, batching, limit in ((1, "-", 3.0), (8, "vmap", 5.0), (8, "map", 5.0)):
         for base_batching in dict.fromkeys((batching, "vmap" if batch > 1 else "-")):
-            base = results["forward", batch, base_batching]
+            base = runs["forward", batch, base_batching]
             for mode in ("jacfwd", "grad"):
-                r = results[mode, batch, batching]
-                run, first = r["run"] / base["run"], r["first"] / base["first"]
+                r = runs[mode, batch, batching]
+                run = _median(r) / _median(base)
+                per_round = [statistics.median(a) / statistics.median(b)
+                             for a, b in zip(r, base, strict=True)]  # fmt: skip
+                ratio_first = first[mode, batch, batching] / first["forward", batch, base_batching]
                 ok_run = "met" if run <= limit else "NOT met"
-                ok_first = "met" if first <= 3 else "NOT met"
+                ok_first = "met" if ratio_first <= 3 else "NOT met"
                 print(f"   {mode:8s} batch {batch} {batching:4s} / forward {base_batching:4s}: "
-                      f"run {run:5.2f}x ({ok_run}, <= {limit:g}x); "
-                      f"first result {first:5.2f}x ({ok_first}, <= 3x)")  # fmt: skip
+                      f"run {run:5.2f}x (rounds {min(per_round):.2f}-{max(per_round):.2f}; "
+                      f"{ok_run}, <= {limit:g}x); first result {ratio_first:5.2f}x "
+                      f"({ok_first}, <= 3x)")  # fmt: skip
     print(f"   load average after: {load()}", flush=True)
+
+
+def _median(rounds) -> float:
+    return statistics.median([t for calls in rounds for t in calls])
 
 
 def timed(cmd, env):
