@@ -74,6 +74,12 @@ class Status(enum.IntEnum):
     )
 
     @property
+    def succeeded(self) -> bool:
+        """Whether this is a success: ``REACHED_T_END`` or ``LANDED`` (as
+        :attr:`Trajectory.succeeded`, for one code, in Python)."""
+        return self in (Status.REACHED_T_END, Status.LANDED)
+
+    @property
     def outcome_label(self) -> str:
         """The label of a throw's outcomes: ``"not_landed"`` for ``reached_t_end``
         (still in the air at ``t_end``), else :attr:`label`."""

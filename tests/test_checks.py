@@ -240,6 +240,13 @@ def test_each_status_has_a_label_and_a_message():
         assert fj.Status.from_label(status.outcome_label) is status
         assert fj.simulation.status_name(status) == status.label
     assert fj.Status.REACHED_T_END.outcome_label == "not_landed"
+    # The two successes, in Python as in Trajectory.succeeded.
+    assert [s for s in fj.Status if s.succeeded] == [fj.Status.REACHED_T_END, fj.Status.LANDED]
+    for status in fj.Status:
+        traj = fj.Trajectory(ts=jnp.zeros(0), ys=jnp.zeros((0, 12)), t_final=jnp.asarray(0.0),
+                             y_final=jnp.zeros(12), landed=jnp.asarray(False),
+                             status=jnp.asarray(int(status)), n_steps=jnp.asarray(0))  # fmt: skip
+        assert bool(traj.succeeded) is status.succeeded
     with pytest.raises(ValueError, match="unknown status 'flying'"):
         fj.Status.from_label("flying")
 

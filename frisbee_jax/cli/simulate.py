@@ -124,8 +124,10 @@ def run(args) -> int:
     # The figure's title names what is not in its release line (which it adds).
     title = "; ".join([*([rel.label] if rel.flight_mode else []), model.label, on_off])
     print_written(_write_outputs(args, trajectory, f"{PROG} simulate: {title}", env, ground))
-    if not trajectory.succeeded:
-        status = Status(int(trajectory.status))
+    # The status as a Python value: its test as JAX operations on the concrete result
+    # would be two more small programs to load.
+    status = Status(int(trajectory.status))
+    if not status.succeeded:
         print(f"{PROG}: solve failed: {status.label}: {status.message}", file=sys.stderr)
         return 1
     return 0
