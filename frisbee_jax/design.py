@@ -310,7 +310,7 @@ def design_throw(
     optimizer: optax.GradientTransformation | None = None,
     learning_rate: float = 0.1,
     tol: float = 1e-5,
-    patience: int = 10,
+    patience: int = 20,
     prune_every: int | None = _defaults.PRUNING["prune_every"],
     prune_to: int = _defaults.PRUNING["prune_to"],
     seed: int = 0,
@@ -336,9 +336,13 @@ def design_throw(
             over ``steps``.
         tol, patience: convergence test: stop once no live start has lowered its
             best loss by more than ``tol × |its best loss|`` over the last
-            ``patience`` steps (default 1e-5 over 10 steps: e.g. under 0.4 mm on a
+            ``patience`` steps (default 1e-5 over 20 steps: e.g. under 0.4 mm on a
             40 m range).  Every live start counts, not only the best one, so that a
-            start still descending towards a better optimum is not cut off.
+            start still descending towards a better optimum is not cut off.  Adam's
+            best loss moves in stairs, with flat stretches of 10-20 steps on the way
+            to a target: over 10 steps the three starts left by pruning stopped
+            target designs with misses of up to 43 cm instead of 5 mm
+            (design/decisions.md D27).
         prune_every, prune_to: every ``prune_every`` steps, drop the worse half of
             the live starts, ranked by their best loss, but keep at least
             ``prune_to`` (of ``n`` live starts the best ``max(ceil(n / 2), prune_to)``

@@ -18,8 +18,9 @@ G = 9.7935
 # height h is atan(v / sqrt(v^2 + 2 g h)) and the best range (v/g) sqrt(v^2 + 2 g h).
 SETTINGS = dict(dt=0.05, t_end=2.0, rtol=1e-10, atol=1e-10, starts=4, steps=150, seed=0)
 # The accuracy tests stop only once the best stops changing at all, with every start
-# kept (a pruned design stops at the first 10-step plateau of its 3 last starts: here
-# 8e-7 m short of the optimum, below the 1e-9 the tests ask for).
+# kept (a pruned design stops at the first plateau of its 3 last starts: with the
+# 10-step patience of before, here 8e-7 m short of the optimum, below the 1e-9 the
+# tests ask for).
 FULL_BUDGET = dict(tol=0.0, prune_every=None)
 
 
@@ -92,12 +93,12 @@ def test_a_failed_start_never_wins():
 
 def test_stops_once_no_start_improves():
     # The default rule: no start lowered its best loss by more than 1e-5 relative over
-    # the last 10 steps.
+    # the last 20 steps (design/decisions.md D27).
     v, h = 10.0, 1.0
     range_star = v / G * math.sqrt(v**2 + 2 * G * h)
     result = _design(v)
     assert result.stopped.startswith("converged") and result.steps < 150, result.stopped
-    gained = result.history[-11] - result.history[-1]
+    gained = result.history[-21] - result.history[-1]
     assert 0 <= gained <= 1e-5 * abs(result.history[-1])
     assert result.value == pytest.approx(range_star, rel=1e-4)
     assert _design(v, steps=5).stopped == "step budget: 5 steps"
