@@ -339,7 +339,7 @@ def design_throw(
             ``patience`` steps (default 1e-5 over 20 steps: e.g. under 0.4 mm on a
             40 m range).  Every live start counts, not only the best one, so that a
             start still descending towards a better optimum is not cut off.  Adam's
-            best loss moves in stairs, with flat stretches of 10-20 steps on the way
+            best loss moves in stairs, with flat stretches of 10-21 steps on the way
             to a target: over 10 steps the three starts left by pruning stopped
             target designs with misses of up to 43 cm instead of 5 mm
             (design/decisions.md D27).
