@@ -52,6 +52,12 @@ COMPILE_FLAGS = {"--xla_cpu_use_fusion_emitters": "false", "--xla_backend_optimi
 for _flag, _value in COMPILE_FLAGS.items():
     if _flag not in os.environ.get("XLA_FLAGS", ""):
         os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} {_flag}={_value}".strip()
+# Loops compiled as single kernels, as in the command line (design/decisions.md D28), so
+# that the suite runs the programs users run.  From an empty cache it made no difference
+# to the time (tests/test_sweep.py, test_outcomes.py and test_design.py: 46 against 47 s).
+from frisbee_jax.cli import WHOLE_LOOP_KERNELS, with_backend_option  # noqa: E402
+
+os.environ["XLA_FLAGS"] = with_backend_option(os.environ["XLA_FLAGS"], *WHOLE_LOOP_KERNELS)
 
 import jax  # noqa: E402  (after the environment above: JAX reads it on import)
 

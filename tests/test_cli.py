@@ -127,18 +127,28 @@ def test_the_command_line_runs_programs_inline():
 
 
 def test_xla_flags_per_command():
-    """Every command compiles with XLA's loop emitter (design/decisions.md, D18 and D23);
-    a sweep also gets one host device per core; flags the user set are kept and win."""
+    """Every command compiles with XLA's loop emitter (design/decisions.md, D18 and D23)
+    and its loops as single kernels (D28); a sweep also gets one host device per core;
+    flags the user set are kept and win."""
     from frisbee_jax.cli import _xla_flags
 
     loop = "--xla_cpu_use_fusion_emitters=false"
-    assert _xla_flags("sweep", "", 4) == f"{loop} --xla_force_host_platform_device_count=4"
-    assert _xla_flags("sweep", "", 0) == f"{loop} --xla_force_host_platform_device_count=1"
-    user = "--xla_force_host_platform_device_count=2"
-    assert _xla_flags("sweep", user, 8) == f"{user} {loop}"
+    kernels = "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=1000000000"
+    devices = "--xla_force_host_platform_device_count"
+    assert _xla_flags("sweep", "", 4) == f"{loop} {devices}=4 {kernels}"
+    assert _xla_flags("sweep", "", 0) == f"{loop} {devices}=1 {kernels}"
+    user = f"{devices}=2"
+    assert _xla_flags("sweep", user, 8) == f"{user} {loop} {kernels}"
     fused = "--xla_cpu_use_fusion_emitters=true"
-    assert _xla_flags("sweep", fused, 3) == f"{fused} --xla_force_host_platform_device_count=3"
+    assert _xla_flags("sweep", fused, 3) == f"{fused} {devices}=3 {kernels}"
     for command in ("simulate", "design", "fit", "demo", None):
-        assert _xla_flags(command, "", 4) == loop
-        assert _xla_flags(command, "--a=1", 4) == f"--a=1 {loop}"
-        assert _xla_flags(command, fused, 4) == fused
+        assert _xla_flags(command, "", 4) == f"{loop} {kernels}"
+        assert _xla_flags(command, "--a=1", 4) == f"--a=1 {loop} {kernels}"
+        assert _xla_flags(command, fused, 4) == f"{fused} {kernels}"
+    # The user's own threshold wins; other backend options of theirs are kept.
+    own = "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=0"
+    assert _xla_flags("simulate", own, 4) == f"{own} {loop}"
+    other = "--xla_backend_extra_options=xla_cpu_disable_slp_vectorizer=true"
+    assert _xla_flags("simulate", f"{other} --b=2", 4) == (
+        f"{other},xla_cpu_small_while_loop_byte_threshold=1000000000 --b=2 {loop}"
+    )

@@ -113,6 +113,14 @@ def _equinox_checks_to_nan() -> None:
         os.environ.setdefault("EQX_ON_ERROR", "nan")
 
 
+WHOLE_LOOP_KERNELS = ("xla_cpu_small_while_loop_byte_threshold", "1000000000")
+"""XLA's CPU backend option that compiles each of a program's while loops, the solver's
+loop among them, into one kernel when the loop's bytes accessed per iteration are under
+the threshold (here: every loop).  By default (1,024 bytes) the loop runs as a sequence
+of XLA's thunks, one call through XLA's runtime for every operation of every step
+(design/decisions.md D28)."""
+
+
 def _xla_flags(command: str | None, flags: str, cores: int) -> str:
     """``XLA_FLAGS`` for ``command``, set before JAX starts (flags already in ``flags``
     win; ``cores``: the cores this process may run on).
@@ -124,6 +132,8 @@ def _xla_flags(command: str | None, flags: str, cores: int) -> str:
       faster than the fusion emitters (design/decisions.md, D18).  The sweep engine's
       program also *runs* faster with it: a warm 20,000-throw ``frisbee sweep`` took
       8.6-8.9 s against 10.7-12.0 s, a cold one 12.9 s against 17.3 s (D23).
+    - Every command compiles its loops into single kernels (:data:`WHOLE_LOOP_KERNELS`):
+      a design's steps ran 4x faster, a sweep 1.4x (D28).
     - ``sweep`` shards its blocks over ``jax.devices()``; on a CPU host JAX shows one
       device unless told otherwise before it starts, so the sweep would use one
       core: expose one host device per core.
@@ -134,7 +144,20 @@ def _xla_flags(command: str | None, flags: str, cores: int) -> str:
     for flag, value in wanted.items():
         if flag not in flags:
             flags = f"{flags} {flag}={value}".strip()
-    return flags
+    return with_backend_option(flags, *WHOLE_LOOP_KERNELS)
+
+
+def with_backend_option(flags: str, key: str, value: str) -> str:
+    """``flags`` with ``key=value`` among XLA's ``--xla_backend_extra_options`` (a
+    comma-separated list), unless ``flags`` already set ``key``."""
+    if key in flags:
+        return flags
+    tokens = flags.split()
+    for i, token in enumerate(tokens):
+        if token.startswith("--xla_backend_extra_options="):
+            tokens[i] = f"{token},{key}={value}"
+            return " ".join(tokens)
+    return " ".join([*tokens, f"--xla_backend_extra_options={key}={value}"])
 
 
 def _run_programs_inline() -> None:
