@@ -21,12 +21,13 @@ ACCURATE = {
 }
 """Single flights, gradients and coefficient fits."""
 
-THROUGHPUT = {**ACCURATE, "solver": "dopri8", "rtol": 1e-6, "atol": 1e-6, "dt": 0.05}
-"""Sweeps: looser tolerances, and Dopri8, which at 1e-6 takes 3.3x fewer steps than Tsit5
-for 2x the evaluations a step and is the faster and the more accurate of the two there
-(benchmarks/README.md)."""
+THROUGHPUT = {**ACCURATE, "rtol": 1e-6, "atol": 1e-6, "dt": 0.05}
+"""Sweeps: looser tolerances, with Tsit5.  Dopri8 takes 2.4x fewer steps at 1e-6 for twice
+the evaluations a step; with each solver loop compiled into one kernel (the command line's
+XLA option, design/decisions.md D28) Tsit5 flies the benchmark's 20,000 throws 1.18x
+faster (benchmarks/README.md)."""
 
-DESIGN = {**THROUGHPUT, "solver": "tsit5", "max_steps": 4096, "adjoint": "forward"}
+DESIGN = {**THROUGHPUT, "max_steps": 4096, "adjoint": "forward"}
 """Throw design: rtol = atol = 1e-6, the objectives on a 0.05 s output grid, a smaller
 step budget, and forward-mode derivatives (a handful of free fields: jacfwd compiles in
 about two thirds of the time of the checkpointed reverse pass, benchmarks/README.md)."""
