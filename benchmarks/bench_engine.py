@@ -15,7 +15,12 @@ Parts, run one after the other (never two at once), each printing the load avera
    largest range error against a tight reference (Dopri8 at 1e-10).
 4. 2 devices against 1 (fresh processes with ``--xla_force_host_platform_device_count``).
 
-Usage: ``python benchmarks/bench_engine.py [--n 20000] [--k-scipy 100] [--parts 1234]``
+Parts 2-4 compile with the XLA flags the command line uses (``--xla cli``, the default:
+XLA's loop emitter and every while loop one kernel, design/decisions.md D23 and D28) or
+with JAX's own (``--xla default``); part 1 is the command line itself.
+
+Usage: ``python benchmarks/bench_engine.py [--n 20000] [--k-scipy 100] [--parts 1234]
+[--xla cli|default]``
 """
 
 import argparse
@@ -226,7 +231,8 @@ def part4(n):
     out = {}
     script = DEVICE_SCRIPT.format(bench=str(ROOT / "benchmarks"), n=n, t_end=T_END)
     for k in (1, 2):
-        env = {**os.environ, "XLA_FLAGS": f"--xla_force_host_platform_device_count={k}"}
+        flags = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count={k}"
+        env = {**os.environ, "XLA_FLAGS": flags.strip()}
         print(f"   {load_line()}")
         proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                               env=env)  # fmt: skip
@@ -244,7 +250,14 @@ def main():
     parser.add_argument("--k-scipy", type=int, default=100)
     parser.add_argument("--n-engine", type=int, default=4096)
     parser.add_argument("--parts", default="1234")
+    parser.add_argument("--xla", choices=("cli", "default"), default="cli",
+                        help="the XLA flags of parts 2-4: the command line's or JAX's")  # fmt: skip
     args = parser.parse_args()
+    if args.xla == "cli":  # before JAX's backend starts: it reads XLA_FLAGS once
+        from frisbee_jax.cli import _xla_flags
+
+        os.environ["XLA_FLAGS"] = _xla_flags("simulate", os.environ.get("XLA_FLAGS", ""), 1)
+    print(f"   XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}")
     if "1" in args.parts:
         part1(args.n, args.k_scipy)
     if "2" in args.parts or "3" in args.parts:

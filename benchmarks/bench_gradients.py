@@ -13,7 +13,7 @@ each for one throw and for a batch of 8, vmapped (``jax.vmap``) and mapped
 (``lax.map``, one throw after another: how ``design_throw`` solves its starts).
 Per case: the time to the first result (trace + compile + run), in a fresh process
 each; and the run times of the three programs of a batching side by side in one
-process, interleaved (5 rounds of 7 calls of each), their medians compared.
+process, interleaved (5 rounds of 25 calls of each), their medians compared.
 Targets: value-and-gradient <= 3x the forward solve for one throw, <= 5x for 8;
 time to the first gradient <= 3x that of the forward solve.
 
@@ -22,8 +22,12 @@ Part 2, the command line (fresh processes, interleaved): ``frisbee simulate
 ``FRISBEE_CACHE_DIR``) and warm (the same again: three rounds, the medians).
 Targets: design cold <= 4x a cold simulate, warm <= 3x a warm simulate.
 
-Usage: ``python benchmarks/bench_gradients.py [--part 1|2|both]`` (about 6 min on
-two idle cores).  The load average is printed before and after each part.
+Part 1 compiles with the XLA flags the command line uses (``--xla cli``, the default:
+XLA's loop emitter and every while loop one kernel, design/decisions.md D23 and D28) or
+with JAX's own (``--xla default``).
+
+Usage: ``python benchmarks/bench_gradients.py [--part 1|2|both] [--xla cli|default]``
+(about 6 min on two idle cores).  The load average is printed before and after each part.
 """
 
 import argparse
@@ -35,6 +39,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from frisbee_jax.cli import _xla_flags
 
 ROOT = Path(__file__).resolve().parent.parent
 PY = ROOT / ".venv" / "bin" / "python"
@@ -105,8 +111,10 @@ print(json.dumps({"first": timed_call(g, z)}))
 # ROUNDS rounds, each of CALLS calls of every program in turn.  In fresh processes
 # the forward solve of one throw took 1.12 ms in one run and 0.55 ms in another 35
 # minutes later (2026-12-17), which moved the one-throw ratio from 2.3x to 5.2x;
-# side by side, such swings hit every program alike.
-ROUNDS, CALLS = 5, 7
+# side by side, such swings hit every program alike.  With each solver loop one kernel
+# (D28) a forward solve of one throw takes 0.2 ms, and rounds of 7 calls gave ratios
+# from 1.9x to 4.3x; 25 calls a round.
+ROUNDS, CALLS = 5, 25
 RUNS = (
     SETUP
     + rf"""
@@ -134,25 +142,30 @@ def clean_env(**extra):
     return env | {"MPLBACKEND": "Agg", "EQX_ON_ERROR": "nan"} | extra
 
 
-def _python(script, *argv):
-    out = subprocess.run([str(PY), "-c", script, *map(str, argv)], env=clean_env(),
+def _python(script, *argv, xla_flags=""):
+    env = clean_env(XLA_FLAGS=xla_flags) if xla_flags else clean_env()
+    out = subprocess.run([str(PY), "-c", script, *map(str, argv)], env=env,
                          capture_output=True, text=True, cwd=ROOT)  # fmt: skip
     if out.returncode != 0:
         raise RuntimeError(out.stderr[-3000:])
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def part1():
-    print("== Part 1: the cost of a gradient (no persistent cache)")
+def part1(xla):
+    # "cli": the XLA flags the command line compiles with (its loop emitter, and every
+    # while loop one kernel, design/decisions.md D23 and D28); "default": JAX's own.
+    flags = _xla_flags("design", "", 1) if xla == "cli" else ""
+    print(f"== Part 1: the cost of a gradient (no persistent cache; XLA_FLAGS={flags!r})")
     print(f"   load average before: {load()}", flush=True)
     batchings = [(1, "-"), (8, "vmap"), (8, "map")]
     modes = ("forward", "jacfwd", "grad")
     first, runs = {}, {}
     for batch, batching in batchings:
         for mode in modes:  # each first result in a fresh process
-            first[mode, batch, batching] = _python(FIRST, mode, batch, batching)["first"]
+            run = _python(FIRST, mode, batch, batching, xla_flags=flags)
+            first[mode, batch, batching] = run["first"]
         # The run times side by side, in one process.
-        times = _python(RUNS, batch, batching)
+        times = _python(RUNS, batch, batching, xla_flags=flags)
         for mode in modes:
             runs[mode, batch, batching] = times[mode]
         print(f"   batch {batch} {batching:4s}: first " + ", ".join(
@@ -237,10 +250,12 @@ def part2():
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--part", choices=("1", "2", "both"), default="both")
+    parser.add_argument("--xla", choices=("cli", "default"), default="cli",
+                        help="part 1's XLA flags: the command line's or JAX's")  # fmt: skip
     args = parser.parse_args()
     print(f"{os.cpu_count()} cores")
     if args.part in ("1", "both"):
-        part1()
+        part1(args.xla)
     if args.part in ("2", "both"):
         part2()
 
