@@ -11,17 +11,20 @@ The solver steps all lanes at once, as one state of shape (14, lanes) with times
 shape (1, lanes) (its arithmetic is elementwise in both, so each lane gets its own
 step); the controller runs lane by lane.  Every leaf a lane carries has the lanes
 as its last axis, the layout in which the solver's stage buffer needs no
-transposition (design/decisions.md D29).  In the iterations where some throw lands,
-the landing refinement and the refill run on the landed lanes only, gathered (up to
-8 at a time; on every lane when more land at once): most such iterations have one
-or two landings among hundreds of lanes.
+transposition (design/decisions.md D29).  In the iterations where some throws end,
+their records are written and their lanes refilled on those lanes only, gathered (up
+to 8 in an iteration; the rare others take their last step again in the next one):
+most such iterations have one or two landings among hundreds of lanes.  A landed
+throw's record is its last step, with the step's dense output; the landings are
+refined after the loop, on every throw at once (D32).
 
 The outcomes are accumulated per lane on every accepted step, exactly as
 :func:`~frisbee_jax.outcomes` computes them from the saved steps of one solve:
 
 * landing: the sign change of z over an accepted step, the landing time by
   Newton's method on the step's dense interpolant (the root find of diffrax's
-  ``Event``), the landing point from the interpolant;
+  ``Event``), the landing point from the interpolant (after the loop, from the
+  step's record);
 * ``max_height``: the largest maximum of the cubic Hermite interpolants of
   (z, z') over the steps (closed form), the last one ending at the landing;
 * ``heading_change``: the sum of the turns of the horizontal velocity over the
@@ -42,7 +45,6 @@ import jax.numpy as jnp
 import numpy as np
 
 from .dynamics import (
-    N_INTERNAL,
     Z_HEIGHT,
     Z_OMEGA3,
     Z_VX,
@@ -60,7 +62,8 @@ from .simulation import Status, prepare
 __all__ = ["fly_block", "BlockResult"]
 
 _NEWTON_ITERATIONS = 8
-_FEW_LANES = 8  # landings refined, lanes refilled, on a gathered few lanes at a time
+_FEW_LANES = 8  # finished throws written, lanes refilled, on a gathered few lanes at a time
+_TRACKED = Z_VZ + 1  # r and v, the first six components: all that the outcomes read
 
 
 class BlockResult(eqx.Module):
@@ -226,31 +229,6 @@ def fly_block(
         failed |= solver_result != diffrax.RESULTS.successful
         return new, landed, failed, (lane, z1, dense_info)
 
-    def land_one(new: _Lane, landed, before):
-        """The landing of a lane whose step crossed z = 0: Newton on z of the step's
-        dense interpolant from the secant guess; the step then ends there."""
-        lane, z1, dense_info = before
-        t, z, tnext = lane.t, lane.z, lane.tnext
-        interp = solver.interpolation_cls(t0=t, t1=tnext, **dense_info)
-
-        def newton(_, tau):
-            height, slope = jax.jvp(
-                lambda s: interp.evaluate(s)[Z_HEIGHT], (tau,), (jnp.ones_like(tau),)
-            )
-            return jnp.clip(tau - height / jnp.where(slope != 0, slope, 1.0), t, tnext)
-
-        secant = t + (tnext - t) * z[Z_HEIGHT] / jnp.where(landed, z[Z_HEIGHT] - z1[Z_HEIGHT], 1.0)
-        t_land = jax.lax.fori_loop(0, _NEWTON_ITERATIONS, newton, jnp.where(landed, secant, tnext))
-        z_land = interp.evaluate(t_land)
-        apex = hermite_max(t, t_land, z[Z_HEIGHT], z_land[Z_HEIGHT], z[Z_VZ], z_land[Z_VZ])
-        turn = heading_turn(z[Z_VX], z[Z_VY], z_land[Z_VX], z_land[Z_VY])
-        landing = eqx.tree_at(
-            lambda ln: (ln.t, ln.z, ln.z_max, ln.turn),
-            new,
-            (t_land, z_land, jnp.maximum(lane.z_max, apex), lane.turn + turn),
-        )
-        return jax.tree.map(lambda a, b: jnp.where(landed, a, b), landing, new)
-
     # Lanes are the last axis of every leaf.
     take = lambda tree, i: jax.tree.map(lambda x: x[..., i], tree)  # noqa: E731
     put = lambda tree, i, part: jax.tree.map(  # noqa: E731
@@ -258,20 +236,53 @@ def fly_block(
     )
     few = min(_FEW_LANES, lanes)
 
-    def some_lanes(mask, compact, every, *operands):
-        """``compact(which, *operands)`` on the at most ``few`` lanes of ``mask``
-        (``which``: their indices, ``lanes`` where there are fewer), else
-        ``every(*operands)``: in most iterations one or two lanes land, and work on
-        all of them would be wasted on the rest."""
-        which = jnp.nonzero(mask, size=few, fill_value=lanes)[0]
-        return jax.lax.cond(
-            jnp.sum(mask) <= few, lambda *ops: compact(which, *ops), every, *operands
-        )
+    def record(new: _Lane, before, landed, status, pick):
+        """What a finished lane leaves for its throw, of the lanes ``pick`` selects (a
+        function of an array with the lanes last).  A landed lane leaves its last step
+        as it began, with the step's end and dense output (of r and v only): its
+        landing is refined after the loop."""
+        lane, _, dense_info = before
+        on = pick(landed)
+        choose = lambda a, b: jnp.where(on, pick(a), pick(b))  # noqa: E731
+        return {
+            "t": choose(lane.t, new.t),
+            "t_step_end": pick(lane.tnext),
+            "z": choose(lane.z[:_TRACKED], new.z[:_TRACKED]),
+            "z_step_end": pick(new.z[Z_HEIGHT]),
+            "z_max": choose(lane.z_max, new.z_max),
+            "turn": choose(lane.turn, new.turn),
+            "status": pick(status),
+            "steps": pick(new.steps),
+            # Every leaf of the dense output has the state axis second to last.
+            "dense": jax.tree.map(lambda x: pick(x[..., :_TRACKED, :]), dense_info),
+        }
 
-    def land_few(which, new, landed, before):
-        sub = take((new, landed, before), jnp.minimum(which, lanes - 1))
-        refined = _per_lane(land_one)(sub[0], sub[1] & (which < lanes), sub[2])
-        return put(new, which, refined)  # the fill index, lanes, is dropped
+    def land_one(end):
+        """The end of a throw from its record ``end``: where its last step crossed
+        z = 0, the landing by Newton on z of the step's dense interpolant from the
+        secant guess (the flight ends there); else the record's end as it is."""
+        t, tnext, z, z1 = end["t"], end["t_step_end"], end["z"], end["z_step_end"]
+        interp = solver.interpolation_cls(t0=t, t1=tnext, **end["dense"])
+
+        def newton(_, tau):
+            height, slope = jax.jvp(
+                lambda s: interp.evaluate(s)[Z_HEIGHT], (tau,), (jnp.ones_like(tau),)
+            )
+            return jnp.clip(tau - height / jnp.where(slope != 0, slope, 1.0), t, tnext)
+
+        landed = end["status"] == Status.LANDED
+        secant = t + (tnext - t) * z[Z_HEIGHT] / jnp.where(landed, z[Z_HEIGHT] - z1, 1.0)
+        t_land = jax.lax.fori_loop(0, _NEWTON_ITERATIONS, newton, jnp.where(landed, secant, tnext))
+        z_land = interp.evaluate(t_land)
+        apex = hermite_max(t, t_land, z[Z_HEIGHT], z_land[Z_HEIGHT], z[Z_VZ], z_land[Z_VZ])
+        turn = heading_turn(z[Z_VX], z[Z_VY], z_land[Z_VX], z_land[Z_VY])
+        choose = lambda a, b: jnp.where(landed, a, b)  # noqa: E731
+        return (
+            choose(t_land, t),
+            choose(z_land[Z_XY], z[Z_XY]),
+            choose(jnp.maximum(end["z_max"], apex), end["z_max"]),
+            choose(end["turn"] + turn, end["turn"]),
+        )
 
     def cond(carry):
         return jnp.any(carry[1] >= 0)
@@ -279,13 +290,7 @@ def fly_block(
     def body(carry):
         lane, idx, ptr, out, iterations = carry
         active = idx >= 0
-        new, landed, failed, before = step_lanes(lane)
-        # Throws land in few iterations: refine only then (a cond outside the vmap).
-        lane = jax.lax.cond(
-            jnp.any(landed),
-            lambda: some_lanes(landed, land_few, _per_lane(land_one), new, landed, before),
-            lambda: new,
-        )
+        lane, landed, failed, before = step_lanes(lane)
         ended_in_air = (lane.t >= t1) & ~landed
         out_of_steps = lane.steps >= settings.max_steps
         done = active & (landed | ended_in_air | out_of_steps | failed)
@@ -293,47 +298,74 @@ def fly_block(
             [landed, ended_in_air, failed, out_of_steps],
             [Status.LANDED, Status.REACHED_T_END, Status.DT_MIN, Status.MAX_STEPS],
             default=Status.SOLVER_FAILED,
-        )
+        ).astype(jnp.int32)
 
-        def finish(lane, idx, ptr, out):
-            """Write the finished throws' results; refill their lanes: the k-th lane to
-            finish takes throw ptr + k (or goes idle when none is left)."""
-            where = jnp.where(done, idx, n)  # n: dropped
-            out = {
-                "t": out["t"].at[where].set(lane.t, mode="drop"),
-                "z": out["z"].at[where].set(lane.z.T, mode="drop"),
-                "z_max": out["z_max"].at[where].set(lane.z_max, mode="drop"),
-                "turn": out["turn"].at[where].set(lane.turn, mode="drop"),
-                "status": out["status"].at[where].set(status, mode="drop"),
-                "steps": out["steps"].at[where].set(lane.steps, mode="drop"),
-            }
-            position = ptr + jnp.cumsum(done, dtype=jnp.int32) - 1  # in the queue
-            ptr = ptr + jnp.sum(done, dtype=jnp.int32)
+        # At most `few` finished lanes are written and refilled in an iteration; the
+        # rare others are put back as they were before the step, which they take again
+        # in the next iteration (the same step: a lane's arithmetic is its own).
+        rank = jnp.cumsum(done, dtype=jnp.int32) - 1
+        deferred = done & (rank >= few)
+        done = done & ~deferred
+        which = jnp.nonzero(done, size=few, fill_value=lanes)[0]  # lanes: none
+        i = jnp.minimum(which, lanes - 1)
+
+        def finish(lane, idx, ptr):
+            """The finished throws' records (and where they go); their lanes refilled:
+            the k-th lane to finish takes throw ptr + k (or goes idle when none is
+            left)."""
+            part = record(lane, before, landed, status, lambda x: x[..., i])
+            target = jnp.where(which < lanes, idx[i], n).astype(jnp.int32)  # n: dropped
+            position = ptr + rank  # in the queue
             source = queue[jnp.clip(position, 0, n - 1)]
-
-            def reload_few(which, lane):
-                return put(lane, which, take(fresh, source[jnp.minimum(which, lanes - 1)]))
-
-            def reload_every(lane):
-                return jax.tree.map(lambda u, v: jnp.where(done, u, v), take(fresh, source), lane)
-
-            lane = some_lanes(done, reload_few, reload_every, lane)
+            lane = put(lane, which, take(fresh, source[i]))
+            lane = jax.tree.map(lambda u, v: jnp.where(deferred, u, v), before[0], lane)
             idx = jnp.where(done, jnp.where(position < n_live, source, -1), idx)
-            return lane, idx, ptr, out
+            return lane, idx, ptr + jnp.sum(done, dtype=jnp.int32), target, part
 
-        lane, idx, ptr, out = jax.lax.cond(jnp.any(done), finish, lambda *a: a, lane, idx, ptr, out)
+        def nothing(lane, idx, ptr):
+            part = jax.eval_shape(finish, lane, idx, ptr)[-1]
+            nowhere = jnp.full(few, n, jnp.int32)
+            return lane, idx, ptr, nowhere, jax.tree.map(jnp.zeros_like, part)
+
+        # In most iterations no throw finishes, and in most of the others one or two
+        # of hundreds of lanes.  The records are written outside the cond: written in
+        # it, XLA copied every record in every iteration.
+        lane, idx, ptr, target, part = jax.lax.cond(jnp.any(done), finish, nothing, lane, idx, ptr)
+        out = tuple(o.at[target].set(p, mode="drop") for o, p in zip(out, rows(part), strict=True))
         return lane, idx, ptr, out, iterations + 1
 
     position = jnp.arange(lanes, dtype=jnp.int32)
     first = jnp.where(position < n_live, queue[position], -1)
-    out0 = {
-        "t": jnp.zeros(n, dtype),
-        "z": jnp.zeros((n, N_INTERNAL), dtype),
-        "z_max": jnp.zeros(n, dtype),
-        "turn": jnp.zeros(n, dtype),
-        "status": jnp.zeros(n, jnp.int32),
-        "steps": jnp.zeros(n, jnp.int32),
-    }
+
+    def every_record(lane):
+        new, landed, _, before = step_lanes(lane)
+        return record(new, before, landed, jnp.zeros(lanes, jnp.int32), lambda x: x)
+
+    # The throws' records, one row each, in one array per dtype (each written with one
+    # scatter of whole rows, not one per leaf).
+    shapes = jax.eval_shape(every_record, take(fresh, queue[position]))
+    kinds = [jnp.dtype(x.dtype) for x in jax.tree.leaves(shapes)]
+    kinds = sorted(set(kinds), key=str)
+
+    def rows(part):
+        """A record of k lanes (leaves (..., k)) as one (k, width) array per dtype."""
+        leaves = jax.tree.leaves(part)
+        return tuple(
+            jnp.concatenate([x.reshape(-1, x.shape[-1]) for x in leaves if x.dtype == kind]).T
+            for kind in kinds
+        )
+
+    def unrows(packed):
+        """The records of ``rows``, every leaf with the throws first."""
+        leaves, cursor = [], {kind: 0 for kind in kinds}
+        for x in jax.tree.leaves(shapes):
+            kind, size = jnp.dtype(x.dtype), int(np.prod(x.shape[:-1], dtype=int))
+            block = packed[kinds.index(kind)][:, cursor[kind] : cursor[kind] + size]
+            leaves.append(block.reshape((n,) + x.shape[:-1]))
+            cursor[kind] += size
+        return jax.tree.unflatten(jax.tree.structure(shapes), leaves)
+
+    out0 = tuple(jnp.zeros((n, r.shape[1]), r.dtype) for r in jax.eval_shape(rows, shapes))
     carry = (
         take(fresh, queue[position]),
         first,
@@ -342,20 +374,18 @@ def fly_block(
         jnp.asarray(0),
     )
     _, _, _, out, iterations = jax.lax.while_loop(cond, body, carry)
+    # The landings, refined on every throw at once (a landed throw's record is its last
+    # step; the others' are their ends): no iteration of the loop waits for them.
+    records = unrows(out)
+    t_final, xy_final, z_max, turn = jax.vmap(land_one)(records)
 
-    status = jnp.where(invalid, Status.INVALID_INPUT, out["status"])
+    status = jnp.where(invalid, Status.INVALID_INPUT, records["status"])
     o = jax.vmap(release_outcomes)(
-        out["z"][:, Z_XY],
-        out["t"],
-        fresh.z.T[:, Z_XY],
-        fresh.z.T[:, Z_VXY],
-        out["z_max"],
-        out["turn"],
-        status,
+        xy_final, t_final, fresh.z.T[:, Z_XY], fresh.z.T[:, Z_VXY], z_max, turn, status
     )
     # A throw that did not land has no outcomes: NaN, never a plausible number.
     nan_unless_landed = lambda x: jnp.where(status == Status.LANDED, x, jnp.nan)  # noqa: E731
     outcomes = Outcomes(
         **{name: nan_unless_landed(getattr(o, name)) for name in OUTCOME_NAMES}, status=status
     )
-    return BlockResult(outcomes, out["steps"], (iterations * lanes)[None])
+    return BlockResult(outcomes, records["steps"], (iterations * lanes)[None])
