@@ -38,6 +38,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ._arrays import as_float
+from ._atan2 import atan2
 from .frames import T_NB
 from .parameters import Disc, Environment
 
@@ -243,7 +244,7 @@ def aero_quantities(u, v, w) -> AeroQuantities:
     s_div = jnp.where(s_ok, s, 1.0)
     cos_beta = jnp.where(s_ok, u / s_div, 0.0)
     sin_beta = jnp.where(s_ok, v / s_div, 0.0)
-    alpha = jnp.where(V_ok, jnp.arctan2(jnp.where(V_ok, -w, 0.0), jnp.where(V_ok, s, 1.0)), 0.0)
+    alpha = jnp.where(V_ok, atan2(jnp.where(V_ok, -w, 0.0), jnp.where(V_ok, s, 1.0)), 0.0)
     return AeroQuantities(V, s, cos_beta, sin_beta, alpha)
 
 

@@ -31,6 +31,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
+from ._atan2 import atan2
 from ._checks import Inputs, check_inputs
 from .dynamics import Z_HEIGHT_VELOCITY, Z_VXY, Z_XY
 from .frames import T_NB
@@ -178,7 +179,7 @@ def flight_outcomes(trajectory: Trajectory, state0: State | Float[Array, "12"]) 
     moved = (cross != 0) | (dot != 0)
     dpsi = jnp.where(
         moved,
-        jnp.arctan2(jnp.where(moved, cross, 0.0), jnp.where(moved, dot, 1.0)),
+        atan2(jnp.where(moved, cross, 0.0), jnp.where(moved, dot, 1.0)),
         0.0,
     )
     heading_change = jnp.sum(dpsi)
@@ -214,9 +215,7 @@ def heading_turn(vx0, vy0, vx1, vy1):
     cross = vx0 * vy1 - vy0 * vx1
     dot = vx0 * vx1 + vy0 * vy1
     moved = (cross != 0) | (dot != 0)
-    return jnp.where(
-        moved, jnp.arctan2(jnp.where(moved, cross, 0.0), jnp.where(moved, dot, 1.0)), 0.0
-    )
+    return jnp.where(moved, atan2(jnp.where(moved, cross, 0.0), jnp.where(moved, dot, 1.0)), 0.0)
 
 
 def hermite_max(t0, t1, z0, z1, m0, m1):
