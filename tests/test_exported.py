@@ -140,6 +140,9 @@ def test_a_stored_design_step_gives_the_same_design_without_a_trace(store, monke
     assert again.throw == first.throw and store.puts == 2
 
 
+# Slow: a sensitivity (reverse-mode) traced and stored, 10.8 s of a run from an empty
+# cache (2026-12-18), the third longest test of -m "not slow" before it was marked.
+@pytest.mark.slow
 def test_a_stored_sensitivity_equals_the_traced_one(store, monkeypatch):
     # The module (``import frisbee_jax.sensitivity as m`` gives the public function).
     sensitivity = importlib.import_module("frisbee_jax.sensitivity")

@@ -69,6 +69,9 @@ def single():
     return res, list(CALLS)
 
 
+# Slow: one fit's program, 10.6 s of a run from an empty cache (2026-12-18); -m "not
+# slow" still fits a flight end to end (tests/test_cli_fit.py).
+@pytest.mark.slow
 def test_noise_free_recovery():
     a = _releases()[0]
     res = fit(_synth(a, 0.0, seed=0), DEFAULT_MARKERS, START, free=FREE, progress=_record)

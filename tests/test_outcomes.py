@@ -134,6 +134,10 @@ def _range(y, adjoint):
     return fj.outcomes(y, ULTRASTAR.coefficients, adjoint=adjoint).range
 
 
+# Slow: a reverse-mode and a forward-mode gradient of the outcomes, each traced (4 s) and
+# compiled, 15.7 s of a run from an empty cache (2026-12-18), the longest test of -m "not
+# slow" before it was marked.
+@pytest.mark.slow
 def test_reverse_mode_equals_forward_mode_and_no_nan_gradients_at_edges():
     """The exact outcomes' gradient, by both adjoints (one compilation each, over the
     edge cases and an ordinary throw at once): finite, and the same."""
