@@ -2,7 +2,7 @@
 
 XLA's CPU backend lowers ``atan2`` to a call of the C library's scalar ``atan2``
 for every element: in the batched engine that was 23 % of a float64 sweep's time
-and 31 % of a float32 one's, the same cost in both types (design/decisions.md D32).
+and 31 % of a float32 one's, the same cost in both types (design/decisions.md D33).
 This is the same function built from divisions, multiplications and selections,
 which XLA vectorises: Cephes' ``atan`` (S. L. Moshier, Cephes Math Library 2.8,
 ``atan.c``: the range reduction to |u| ≤ tan(π/8) and its degree-4/5 rational
