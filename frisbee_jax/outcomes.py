@@ -251,14 +251,14 @@ def _summary(t, z, model):
 
 
 @eqx.filter_jit
-def _solve_outcomes(y0, coefficients, disc, environment, t_end, settings, root_tol):
+def _solve_outcomes(y0, coefficients, disc, environment, t_end, tolerances, settings, root_tol):
     import diffrax  # here, not at the top: a stored program runs without it (0.2 s)
 
     invalid, z0, model, t_end = prepare(y0, coefficients, disc, environment, t_end, True)
     saveat = diffrax.SaveAt(
         subs=[diffrax.SubSaveAt(steps=True, fn=_summary), diffrax.SubSaveAt(t1=True)]
     )
-    sol = diffeqsolve(z0, model, t_end, saveat, settings, True, root_tol)
+    sol = diffeqsolve(z0, model, t_end, saveat, settings, True, root_tol, tolerances)
     status, _ = solve_status(invalid, sol, True)
     t_final, z_final = sol.ts[1][0], sol.ys[1][0]
     # Every accepted step end, then the end of the flight; rows past it (inf) are
@@ -317,8 +317,9 @@ def outcomes(
     )
     root_tol = settings.root_tolerance(float(jnp.finfo(inputs.y0.dtype).eps))
     y0, coefficients, disc, environment, t_end, _, _ = inputs
+    tolerances = settings.tolerances(inputs.y0.dtype)
     return _solve_outcomes(
-        y0, coefficients, disc, environment, t_end, settings.solve_key(), root_tol
+        y0, coefficients, disc, environment, t_end, tolerances, settings.solve_key(), root_tol
     )
 
 

@@ -29,6 +29,7 @@ ADJOINTS = ("reverse", "forward")
 # from the store of traced programs (_exported.py) never imports it.
 if TYPE_CHECKING:
     import diffrax
+    import jax
 
 _SOLVER_CLASSES = {"tsit5": "Tsit5", "dopri5": "Dopri5", "dopri8": "Dopri8"}
 
@@ -98,16 +99,27 @@ class SolveSettings(eqx.Module):
         return dataclasses.replace(self, **kept)
 
     def solve_key(self) -> "SolveSettings":
-        """These settings as a compiled solve depends on them: ``t_end``, ``dt`` and
-        ``root_tol`` reach the solve as values (an end-time array, output times, a
-        root tolerance), so here they take their defaults.  Passed to the jitted
-        solves, it lets a new end time or output grid reuse the compiled program."""
+        """These settings as a compiled solve depends on them: ``t_end``, ``dt``,
+        ``rtol``, ``atol`` and ``root_tol`` reach the solve as values (an end-time
+        array, output times, an array of the two tolerances, a root tolerance), so
+        here they take their defaults.  Passed to the jitted solves, it lets a new end
+        time, output grid or tolerance reuse the compiled program."""
         return dataclasses.replace(
             self,
             t_end=_defaults.ACCURATE["t_end"],
             dt=None,
+            rtol=_defaults.ACCURATE["rtol"],
+            atol=_defaults.ACCURATE["atol"],
             root_tol=_defaults.ACCURATE["root_tol"],
         )
+
+    def tolerances(self, dtype) -> "jax.Array":
+        """``(rtol, atol)`` as an array of ``dtype``: what the jitted solves take as a
+        value (:meth:`solve_key`).  Placed without a compiled program."""
+        import jax
+        import numpy as np
+
+        return jax.device_put(np.array([self.rtol, self.atol], dtype))
 
     def diffrax_solver(self) -> "diffrax.AbstractAdaptiveSolver":
         """The diffrax solver instance."""

@@ -246,8 +246,12 @@ def solve_status(invalid, sol, ground):
     return status, landed
 
 
-def diffeqsolve(z0, model, t_end, saveat, settings: SolveSettings, ground: bool, root_tol):
-    """diffrax's ``diffeqsolve`` of the internal field with the ground event."""
+def diffeqsolve(
+    z0, model, t_end, saveat, settings: SolveSettings, ground: bool, root_tol, tolerances
+):
+    """diffrax's ``diffeqsolve`` of the internal field with the ground event;
+    ``tolerances``: the step-size controller's ``(rtol, atol)``, an array (a value of
+    the compiled solve, :meth:`SolveSettings.solve_key`)."""
     import diffrax
     import optimistix as optx
 
@@ -263,7 +267,7 @@ def diffeqsolve(z0, model, t_end, saveat, settings: SolveSettings, ground: bool,
         y0=z0,
         args=model,
         saveat=saveat,
-        stepsize_controller=diffrax.PIDController(rtol=settings.rtol, atol=settings.atol),
+        stepsize_controller=diffrax.PIDController(rtol=tolerances[0], atol=tolerances[1]),
         event=event,
         max_steps=settings.max_steps,
         adjoint=settings.diffrax_adjoint(),
@@ -276,7 +280,7 @@ def _paper(t, z, model):
 
 
 @eqx.filter_jit
-def _solve(y0, coefficients, disc, environment, t_end, ts, ground, settings, root_tol):
+def _solve(y0, coefficients, disc, environment, t_end, ts, tolerances, ground, settings, root_tol):
     import diffrax
 
     invalid, z0, model, t_end = prepare(y0, coefficients, disc, environment, t_end, ground)
@@ -291,7 +295,7 @@ def _solve(y0, coefficients, disc, environment, t_end, ts, ground, settings, roo
         saveat = diffrax.SaveAt(subs=[diffrax.SubSaveAt(ts=ts, fn=_paper), final])
     else:
         saveat = diffrax.SaveAt(subs=[final])
-    sol = diffeqsolve(z0, model, t_end, saveat, settings, ground, root_tol)
+    sol = diffeqsolve(z0, model, t_end, saveat, settings, ground, root_tol, tolerances)
     final_ts, final_ys = sol.ts[-1], sol.ys[-1]
     grid_ts, grid_ys = (
         (sol.ts[0], sol.ys[0]) if ts.shape[0] > 0 else (ts, jnp.zeros((0, 12), ts.dtype))
@@ -426,7 +430,8 @@ def simulate(
     static = (bool(ground), settings.solve_key(), root_tol)
     return _exported.call(
         "simulation._solve", lambda *args: _solve(*args, *static),
-        (y0, coefficients, disc, environment, t_end, ts), static, trajectory_tree(),
+        (y0, coefficients, disc, environment, t_end, ts, settings.tolerances(dtype)), static,
+        trajectory_tree(),
     )  # fmt: skip
 
 

@@ -59,7 +59,9 @@ def test_new_values_reuse_the_program_and_static_settings_get_their_own(store):
     _fly()
     _fly(fj.Throw(speed=12.0, spin=-40.0, height=1.5))  # new values: the same program
     assert store.puts == 1
-    _fly(rtol=1e-6)  # static settings (ACCURATE has 1e-8): a program of their own
+    _fly(rtol=1e-6, atol=1e-7)  # new tolerances are values too: the same program
+    assert store.puts == 1
+    _fly(max_steps=2000)  # a static setting (ACCURATE has 10,000): a program of its own
     assert store.puts == 2 and len(store) == 2
 
 

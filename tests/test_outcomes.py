@@ -1,5 +1,7 @@
 """Outcomes: definitions, and every gradient against central finite differences."""
 
+import importlib
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -157,3 +159,20 @@ def test_outcomes_need_an_output_grid():
                          n_steps=jnp.asarray(10))  # fmt: skip
     with pytest.raises(ValueError, match="needs a trajectory with an output grid"):
         flight_outcomes(traj, THROW.to_state())
+
+
+def test_a_new_tolerance_reuses_the_compiled_solve(monkeypatch):
+    """rtol and atol reach the compiled solve as values (SolveSettings.solve_key): a
+    new tolerance neither traces nor compiles again; a static setting does."""
+    outcomes_module = importlib.import_module("frisbee_jax.outcomes")  # not fj.outcomes
+    traces = []
+    solve = outcomes_module.diffeqsolve
+    monkeypatch.setattr(outcomes_module, "diffeqsolve", lambda *a: traces.append(1) or solve(*a))
+    run = lambda **kw: fj.outcomes(THROW, ULTRASTAR.coefficients, max_steps=4321, **kw)  # noqa: E731
+    loose, tight = run(rtol=1e-6, atol=1e-6), run(rtol=1e-10, atol=1e-10)
+    assert len(traces) == 1
+    assert int(loose.status) == int(tight.status) == fj.Status.LANDED
+    assert abs(float(loose.range) - float(tight.range)) < 1e-4  # both converged
+    assert float(loose.range) != float(tight.range)  # and each used its own tolerance
+    run(rtol=1e-6, atol=1e-6, root_tol=1e-11)  # root_tol is static: a program of its own
+    assert len(traces) == 2
