@@ -390,8 +390,9 @@ def test_internal_field_needs_no_euler_angles():
     settings = fj.SolveSettings(rtol=1e-10, atol=1e-10, t_end=2.0)
     z0 = dynamics.to_internal(y)
     sol = simulation.diffeqsolve(
-        z0, model, jnp.asarray(2.0), diffrax.SaveAt(t1=True), settings, False, 1e-12
-    )
+        z0, model, jnp.asarray(2.0), diffrax.SaveAt(t1=True), settings, False, 1e-12,
+        settings.tolerances(z0.dtype),
+    )  # fmt: skip
     drift = abs(float(sol.ys[0, 6:10] @ sol.ys[0, 6:10]) - 1.0)
     assert drift < 1e-10, drift
 
