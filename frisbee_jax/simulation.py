@@ -326,7 +326,8 @@ def output_times(t_end: float, dt: float) -> Float[Array, " n"]:
     n = math.floor(t_end / dt * (1 + 1e-12)) + 1
     # Clipped so that round-off in n * dt never puts a point past t_end.  In NumPy:
     # concrete numbers, and no small programs compiled for them.
-    return jnp.asarray(np.minimum(np.arange(n) * float(dt), t_end), jnp.result_type(float))
+    grid = np.minimum(np.arange(n) * float(dt), t_end).astype(jnp.result_type(float))
+    return jax.device_put(grid)
 
 
 def resolve_settings(settings: SolveSettings | None, default: SolveSettings, **overrides):
@@ -425,14 +426,50 @@ def simulate(
     check_output_times(ts, t_end)
     root_tol = settings.root_tolerance(float(jnp.finfo(dtype).eps))
     t_end = jnp.asarray(t_end, dtype=y0.dtype)
+    # The grid is padded to a size shared by many grids (its last time repeated), so
+    # that a new end time or spacing reuses the compiled solve; the rows are cut after.
+    n = ts.shape[0]
+    ts = _padded(ts, grid_size(n))
     # Through the store of traced programs when the command line set one up
     # (_exported.py): a later process runs this solve without tracing it.
     static = (bool(ground), settings.solve_key(), root_tol)
-    return _exported.call(
+    trajectory = _exported.call(
         "simulation._solve", lambda *args: _solve(*args, *static),
         (y0, coefficients, disc, environment, t_end, ts, settings.tolerances(dtype)), static,
         trajectory_tree(),
     )  # fmt: skip
+    if ts.shape[0] == n:
+        return trajectory
+    return eqx.tree_at(
+        lambda t: (t.ts, t.ys), trajectory, (_rows(trajectory.ts, n), _rows(trajectory.ys, n))
+    )
+
+
+def grid_size(n: int) -> int:
+    """The size of the compiled output grid of ``n`` output times: ``n`` rounded up to
+    a power of two (at least 16; 0 stays 0).  Grids of 9 to 16 times share one
+    program, 17 to 32 the next, …, so that the durations and spacings a user or a test
+    suite tries compile a few solves, not one each (design/decisions.md D36)."""
+    return 0 if n == 0 else max(16, 1 << (n - 1).bit_length())
+
+
+def _padded(ts, size: int):
+    """``ts`` with its last time repeated up to ``size`` entries (diffrax saves at
+    non-decreasing times; the repeats are cut from the result)."""
+    n = ts.shape[0]
+    if size == n:
+        return ts
+    if isinstance(ts, jax.core.Tracer):
+        return jnp.concatenate([ts, jnp.broadcast_to(ts[-1], (size - n,))])
+    t = np.asarray(ts)
+    return jax.device_put(np.concatenate([t, np.full(size - n, t[-1], t.dtype)]))
+
+
+def _rows(x, n: int):
+    """The first ``n`` rows of ``x`` (concrete: cut in NumPy, no program compiled)."""
+    if isinstance(x, jax.core.Tracer):
+        return x[:n]
+    return jax.device_put(np.asarray(x)[:n])
 
 
 @functools.cache

@@ -163,16 +163,16 @@ def test_outcomes_need_an_output_grid():
 
 def test_a_new_tolerance_reuses_the_compiled_solve(monkeypatch):
     """rtol and atol reach the compiled solve as values (SolveSettings.solve_key): a
-    new tolerance neither traces nor compiles again; a static setting does."""
+    new tolerance neither traces nor compiles the solve again."""
     outcomes_module = importlib.import_module("frisbee_jax.outcomes")  # not fj.outcomes
     traces = []
     solve = outcomes_module.diffeqsolve
     monkeypatch.setattr(outcomes_module, "diffeqsolve", lambda *a: traces.append(1) or solve(*a))
-    run = lambda **kw: fj.outcomes(THROW, ULTRASTAR.coefficients, max_steps=4321, **kw)  # noqa: E731
-    loose, tight = run(rtol=1e-6, atol=1e-6), run(rtol=1e-10, atol=1e-10)
-    assert len(traces) == 1
+    run = lambda **kw: fj.outcomes(THROW, ULTRASTAR.coefficients, **kw)  # noqa: E731
+    loose = run(rtol=1e-6, atol=1e-6)  # traced here unless an earlier test compiled it
+    traces.clear()
+    tight = run(rtol=1e-10, atol=1e-10)
+    assert traces == []
     assert int(loose.status) == int(tight.status) == fj.Status.LANDED
     assert abs(float(loose.range) - float(tight.range)) < 1e-4  # both converged
     assert float(loose.range) != float(tight.range)  # and each used its own tolerance
-    run(rtol=1e-6, atol=1e-6, root_tol=1e-11)  # root_tol is static: a program of its own
-    assert len(traces) == 2

@@ -195,3 +195,28 @@ def test_summary_lines_describe_the_flight_from_its_release():
     ]
     assert lines[4].endswith("(spin rate omega3 -60 -> -60.5 rad/s)")
     assert lines[5] == "final angles phi = 0.5000 rad, theta = -0.5000 rad"
+
+
+def test_grids_of_one_size_class_share_the_compiled_solve(monkeypatch):
+    """The output grid is padded to a power of two (simulation.grid_size): a new
+    duration or spacing in the same size class neither traces nor compiles again, and
+    the rows are those of the grid asked for."""
+    assert [simulation.grid_size(n) for n in (0, 1, 16, 17, 100, 2001)] == [
+        0, 16, 16, 32, 128, 2048,
+    ]  # fmt: skip
+    traces = []
+    solve = simulation.diffeqsolve
+    monkeypatch.setattr(simulation, "diffeqsolve", lambda *a: traces.append(1) or solve(*a))
+    flight = fj.paper_flight("bffl8")
+    run = lambda t_end: fj.simulate(  # noqa: E731
+        flight.state0, flight.reconstructed, t_end=t_end, dt=0.1, ground=False
+    )
+    long = run(1.5)  # 16 rows: traced here unless an earlier test compiled it
+    traces.clear()
+    short = run(1.0)  # 11 rows, padded to 16
+    assert traces == []
+    assert short.ts.shape == (11,) and short.ys.shape == (11, 12)
+    np.testing.assert_array_equal(short.ts, long.ts[:11])
+    # The same steps up to 1.0 s (only the last step is clipped to each end time).
+    np.testing.assert_allclose(short.ys, long.ys[:11], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(short.y_final, short.ys[-1], rtol=1e-12, atol=1e-12)
