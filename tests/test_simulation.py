@@ -13,6 +13,11 @@ from tests.helpers import assert_tree_allclose, euler_field
 BFFL8 = fj.paper_flight("bffl8")
 
 
+# The solution is an argument, not a constant of the program: one compilation serves
+# every solve of the same shape (a closure over it compiled once per solve).
+_height_at = jax.jit(lambda sol, t: sol.evaluate(t)[2])
+
+
 def _landing_by_bisection(y0, coefficients, rtol, atol):
     """Landing time by bisection on the dense output of a solve without events."""
     sol = diffrax.diffeqsolve(
@@ -26,7 +31,7 @@ def _landing_by_bisection(y0, coefficients, rtol, atol):
         saveat=diffrax.SaveAt(dense=True),
         stepsize_controller=diffrax.PIDController(rtol=rtol, atol=atol),
     )
-    z_at = jax.jit(lambda t: sol.evaluate(t)[2])
+    z_at = lambda t: _height_at(sol, t)  # noqa: E731
     lo, hi = 0.0, 10.0
     assert z_at(hi) < 0 < z_at(lo)
     for _ in range(200):
