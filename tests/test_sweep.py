@@ -394,3 +394,24 @@ def test_chunk_rows_result_after_kept_rows_and_fingerprint():
     assert [k for k in prints if prints[k] != other[k]] == [
         "model (disc, coefficients, environment)"
     ]
+
+
+def test_a_float32_sweep_agrees_with_float64():
+    """float32 inputs fly the engine in float32 (its fast mode, benchmarks/README.md):
+    the same statuses, float32 outcomes, and landings within a few millimetres of the
+    float64 sweep at the same tolerances."""
+    f = _throws(6, seed=3)
+    f["height"][1] = 300.0  # still in the air at t_end
+    cast = lambda tree, dtype: jax.tree.map(lambda x: jnp.asarray(x, dtype), tree)  # noqa: E731
+    run = lambda dtype: fj.sweep(  # noqa: E731
+        cast(_batch(f), dtype), cast(ULTRASTAR.coefficients, dtype),
+        cast(ULTRASTAR.disc, dtype), chunk_size=4, progress=False, **SETTINGS,
+    )  # fmt: skip
+    r32, r64 = run(jnp.float32), run(jnp.float64)
+    assert r32.outcomes.range.dtype == np.float32
+    assert list(r32.labels) == list(r64.labels) == ["landed", "not_landed"] + ["landed"] * 4
+    landed = np.asarray(r64.landed)
+    for name in ("range", "lateral", "x_land", "y_land", "max_height"):
+        got, want = np.asarray(getattr(r32.outcomes, name)), np.asarray(getattr(r64.outcomes, name))
+        np.testing.assert_allclose(got[landed], want[landed], rtol=0, atol=5e-3, err_msg=name)
+        assert np.all(np.isnan(got[~landed])), name
