@@ -28,3 +28,22 @@ def as_float(x):
     if not np.issubdtype(a.dtype, np.inexact):
         a = a.astype(jnp.result_type(float))
     return jax.device_put(a)
+
+
+def as_dtype(x, dtype):
+    """``x`` as a strongly typed JAX array of ``dtype``, as ``jnp.asarray(x, dtype)``.
+
+    Concrete values that need a conversion (a Python number, a NumPy array, a weakly
+    typed or other-typed JAX array) are converted in NumPy and placed with
+    ``jax.device_put``, which compiles no program (``jnp.asarray`` compiles one
+    ``convert_element_type`` or ``stage`` per dtype and shape, D34); tracers and
+    arrays that already are ``dtype`` pass through ``jnp.asarray``.
+    """
+    if isinstance(x, jax.core.Tracer) or (
+        isinstance(x, jax.Array) and x.dtype == dtype and not x.weak_type
+    ):
+        return jnp.asarray(x, dtype)
+    a = np.asarray(x)
+    if a.dtype.kind not in "biufc":
+        return jnp.asarray(x, dtype)  # what jnp.asarray makes of it, an error included
+    return jax.device_put(a.astype(dtype))

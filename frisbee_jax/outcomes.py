@@ -31,6 +31,7 @@ import jax
 import jax.numpy as jnp
 from jaxtyping import Array, Bool, Float, Int
 
+from ._arrays import as_dtype
 from ._atan2 import atan2
 from ._checks import Inputs, check_inputs
 from .dynamics import Z_HEIGHT_VELOCITY, Z_VXY, Z_XY
@@ -348,9 +349,9 @@ def outcome_inputs(
     disc = Disc() if disc is None else disc
     environment = Environment() if environment is None else environment
     dtype = y0.dtype if jnp.issubdtype(y0.dtype, jnp.floating) else jnp.result_type(float)
-    y0 = jnp.asarray(y0, dtype)
+    y0 = as_dtype(y0, dtype)
     coefficients, disc, environment, t_end = jax.tree.map(
-        lambda x: jnp.asarray(x, dtype), (coefficients, disc, environment, t_end)
+        lambda x: as_dtype(x, dtype), (coefficients, disc, environment, t_end)
     )
     inputs = Inputs(y0, coefficients, disc, environment, t_end, ground=True)
     check_inputs(inputs)

@@ -27,6 +27,7 @@ import numpy as np
 from jaxtyping import Array, ArrayLike, Bool, Float, Int
 
 from . import _exported
+from ._arrays import as_dtype
 from ._checks import Inputs, check_inputs, check_output_times, invalid_input_mask
 from .aerodynamics import Coefficients
 from .dynamics import Z_HEIGHT, Model, to_internal, to_paper, vector_field
@@ -315,7 +316,7 @@ def _solve(y0, coefficients, disc, environment, t_end, ts, tolerances, ground, s
 def _as_vector(state0) -> Float[Array, "12"]:
     if isinstance(state0, State):
         return state0.to_array()
-    y0 = jnp.asarray(state0)
+    y0 = state0 if isinstance(state0, jax.Array) else as_dtype(state0, np.asarray(state0).dtype)
     if y0.shape != (12,):
         raise ValueError(f"state0 must be a State or have shape (12,), got shape {y0.shape}")
     return y0
@@ -410,9 +411,9 @@ def simulate(
     # One dtype for everything, from the state (float64 when x64 is on), and no
     # weak types: otherwise equal calls could compile twice.
     dtype = y0.dtype if jnp.issubdtype(y0.dtype, jnp.floating) else jnp.result_type(float)
-    y0 = jnp.asarray(y0, dtype)
+    y0 = as_dtype(y0, dtype)
     coefficients, disc, environment = jax.tree.map(
-        lambda x: jnp.asarray(x, dtype), (coefficients, disc, environment)
+        lambda x: as_dtype(x, dtype), (coefficients, disc, environment)
     )
     check_inputs(Inputs(y0, coefficients, disc, environment, t_end, ground=ground))
     if ts is None:
@@ -425,7 +426,7 @@ def simulate(
     ts = jnp.asarray(ts, dtype=y0.dtype)
     check_output_times(ts, t_end)
     root_tol = settings.root_tolerance(float(jnp.finfo(dtype).eps))
-    t_end = jnp.asarray(t_end, dtype=y0.dtype)
+    t_end = as_dtype(t_end, y0.dtype)
     # The grid is padded to a size shared by many grids (its last time repeated), so
     # that a new end time or spacing reuses the compiled solve; the rows are cut after.
     n = ts.shape[0]

@@ -47,6 +47,7 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import Bool, Int
 
 from . import _exported
+from ._arrays import as_dtype
 from ._text import SUMMARY_WIDTH, UNITS, fill
 from .engine import BlockResult, fly_block
 from .outcomes import OUTCOME_NAMES, Outcomes, outcome_status_label
@@ -378,7 +379,7 @@ def sweep(
     y0 = _as_state_vector(releases)
     args = (y0, coefficients, disc, environment)
     dtype = y0.dtype if jnp.issubdtype(y0.dtype, jnp.floating) else jnp.result_type(float)
-    args = jax.tree.map(lambda x: jnp.asarray(x, dtype), args)
+    args = jax.tree.map(lambda x: as_dtype(x, dtype), args)
     leaves, treedef = jax.tree.flatten(args)
     batched = (
         [jnp.ndim(args[0]) == 2]
