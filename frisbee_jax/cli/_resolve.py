@@ -74,6 +74,12 @@ class Release:
     ground: bool  # --ground / --no-ground, by default on without --flight
 
 
+def _vector(state: State) -> np.ndarray:
+    """The 12-vector of a concrete state, read on the host (``State.to_array`` would
+    load one more small program in every run of the command)."""
+    return np.array(list(state.as_dict().values()), float)
+
+
 def release(args) -> Release:
     """The release of ``--flight`` / ``--state`` / ``--throw``: with none of them,
     the state of ``--flight`` (default :data:`DEFAULT_FLIGHT`)."""
@@ -85,13 +91,13 @@ def release(args) -> Release:
             throw = Throw(**args.throw)
         except ValueError as e:
             raise CLIError(f"argument --throw: {e}") from None
-        state0 = np.asarray(throw.to_state().to_array(), float)
+        state0 = _vector(throw.to_state())
         label = "throw from --throw"
     elif args.state is not None:
         state0 = np.asarray(args.state, float)
         label = "state from --state"
     else:
-        state0 = np.asarray(paper_flight(flight_name).state0.to_array(), float)
+        state0 = _vector(paper_flight(flight_name).state0)
         label = f"flight {flight_name}"
     if args.flight is not None and (args.state is not None or args.throw is not None):
         label += f" (flight {flight_name} otherwise)"
