@@ -323,9 +323,9 @@ def fly_block(
             return lane, idx, ptr + jnp.sum(done, dtype=jnp.int32), target, part
 
         def nothing(lane, idx, ptr):
-            part = jax.eval_shape(finish, lane, idx, ptr)[-1]
-            nowhere = jnp.full(few, n, jnp.int32)
-            return lane, idx, ptr, nowhere, jax.tree.map(jnp.zeros_like, part)
+            # A record of `few` lanes, from that of every lane (no second trace of finish).
+            part = jax.tree.map(lambda x: jnp.zeros(x.shape[:-1] + (few,), x.dtype), shapes)
+            return lane, idx, ptr, jnp.full(few, n, jnp.int32), part
 
         # In most iterations no throw finishes, and in most of the others one or two
         # of hundreds of lanes.  The records are written outside the cond: written in

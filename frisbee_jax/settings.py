@@ -116,10 +116,9 @@ class SolveSettings(eqx.Module):
     def tolerances(self, dtype) -> "jax.Array":
         """``(rtol, atol)`` as an array of ``dtype``: what the jitted solves take as a
         value (:meth:`solve_key`).  Placed without a compiled program."""
-        import jax
-        import numpy as np
+        from ._arrays import as_dtype
 
-        return jax.device_put(np.array([self.rtol, self.atol], dtype))
+        return as_dtype([self.rtol, self.atol], dtype)
 
     def diffrax_solver(self) -> "diffrax.AbstractAdaptiveSolver":
         """The diffrax solver instance."""
