@@ -250,12 +250,32 @@ def check_inputs(inputs: Inputs) -> None:
 
 
 def invalid_input_mask(inputs: Inputs):
-    """Whether ``inputs`` break any rule, as one traced boolean."""
-    bad = jnp.asarray(False)
+    """Whether ``inputs`` break any rule, as one traced boolean.
+
+    Each rule's predicate is evaluated once, on the values of all its items side by
+    side (one vector per argument, the items' values broadcast together and
+    flattened), and the count of broken cases is one ``dot`` of the joined results
+    with ones.  Written item by item with ``|``, or reduced rule by rule (XLA splits
+    the reduction of a concatenation into one per piece, joined with ``or``), the
+    mask was a chain of scalar operations, and XLA's fusion copied it into every
+    consumer: a solve's program recomputed the whole mask in each of the 30-odd
+    fusions that select its placeholders for an invalid throw, a third of the
+    program of ``simulate``'s solve (design/decisions.md D37).
+    """
+    broken = []
     for rule in RULES:
+        columns: dict[str, list] = {}
         for _, values in rule.items(inputs):
-            bad |= jnp.any(rule.broken(jnp, **values))
-    return bad
+            arrays = jnp.broadcast_arrays(*(jnp.asarray(v) for v in values.values()))
+            for name, array in zip(values, arrays, strict=True):
+                columns.setdefault(name, []).append(jnp.ravel(array))
+        if columns:
+            stacked = {name: jnp.concatenate(parts) for name, parts in columns.items()}
+            broken.append(jnp.ravel(rule.broken(jnp, **stacked)))
+    if not broken:
+        return jnp.asarray(False)
+    cases = jnp.concatenate(broken).astype(jnp.float32)
+    return jnp.dot(cases, jnp.ones_like(cases)) > 0
 
 
 def rule_error(name: str, **values) -> str | None:

@@ -221,6 +221,39 @@ def test_concrete_and_traced_forms_of_a_rule_agree(rule):
     assert bool(eqx.filter_jit(invalid_input_mask)(inputs))
 
 
+# The broken cases that differ from GOOD in values only (same options, same tree).
+SAME_TREE = [
+    "state_finite", "release_above_ground", "coefficient_finite", "disc_positive",
+    "disc_inertia", "air_density_positive", "gravity_non_negative", "t_end_positive",
+    "output_times_finite",
+]  # fmt: skip
+
+
+def test_vmapped_mask_flags_each_throw():
+    cases = [GOOD, *(BROKEN[name] for name in SAME_TREE), GOOD]
+    arrays = [jax.tree.map(jnp.asarray, c._replace(ground=None)) for c in cases]
+    batch = jax.tree.map(lambda *xs: jnp.stack(xs), *arrays)
+    mask = jax.vmap(lambda i: invalid_input_mask(i._replace(ground=True)))(batch)
+    np.testing.assert_array_equal(mask, [False, *([True] * len(SAME_TREE)), False])
+
+
+def test_a_program_computes_the_mask_once():
+    # Each leaf replaced where the mask holds, as `simulation.prepare` does: XLA fuses
+    # the mask into each selection, and a mask of scalar operations was computed in
+    # every one of them (design/decisions.md D37).  The rules' is-finite tests are
+    # vector operations, one per rule that tests finiteness, whatever the consumers.
+    def placeholders(inputs):
+        bad = invalid_input_mask(inputs)
+        return [jnp.where(bad, jnp.ones_like(x), x) for x in jax.tree.leaves(inputs)]
+
+    inputs = GOOD._replace(y0=tuple(Y0), ground=None)  # each state variable a leaf
+    program = jax.jit(lambda i: placeholders(i._replace(ground=True)))
+    hlo = program.lower(inputs).compile().as_text()
+    n_leaves = len(jax.tree.leaves(inputs))
+    assert n_leaves > 30
+    assert hlo.count("is-finite(") <= len(RULES) < n_leaves
+
+
 def test_rule_error_for_the_cli():
     assert rule_error("release_above_ground", z=1.0) is None
     assert rule_error("release_above_ground", z=0.0) == (
