@@ -29,6 +29,7 @@ horizontal right and e_u = e_r × e_v: the disc axis is
 """
 
 import dataclasses
+import functools
 import math
 import warnings
 
@@ -38,10 +39,11 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from . import _exported
 from ._arrays import as_float
 from ._text import SUMMARY_WIDTH, UNITS, fill
 from .frames import T_NB
-from .state import State
+from .state import STATE_NAMES, State
 
 __all__ = ["Throw", "THROW_FIELDS"]
 
@@ -133,7 +135,9 @@ class Throw(eqx.Module):
 
     def to_state(self) -> State:
         """The exact 12-state of this release."""
-        return _to_state(self)
+        # Through the store of traced programs when the command line set one up
+        # (_exported.py): a later process loads the conversion instead of tracing it.
+        return _exported.call("throw.to_state", _to_state, (self,), (), _state_tree())
 
     def _to_state(self) -> State:
         e_v, e_r, e_u = self._velocity_frame()
@@ -213,4 +217,12 @@ class Throw(eqx.Module):
 # compiles every operation of a new shape on its own: some thirty programs here);
 # under a trace they are inlined as nested calls.
 _to_state = jax.jit(Throw._to_state)
+
+
+@functools.cache
+def _state_tree():
+    """The tree structure of a :class:`State` (every field an array)."""
+    return jax.tree.structure(State(*([np.zeros(())] * len(STATE_NAMES))))
+
+
 _from_state = jax.jit(lambda cls, state: cls._from_state(state), static_argnums=0)

@@ -10,6 +10,7 @@ import pytest
 
 import frisbee_jax as fj
 import frisbee_jax.simulation as simulation
+import frisbee_jax.throw as throw_module
 from frisbee_jax import _exported
 from tests.helpers import THROW, ULTRASTAR, assert_tree_allclose
 
@@ -40,16 +41,23 @@ def _no_trace(*args, **kwargs):
     raise AssertionError("the solve was traced")
 
 
+def _kinds(store):
+    """The programs in ``store`` by name (its keys are ``export-NAME-DIGEST``)."""
+    return sorted(key.split("-")[1] for key in store)
+
+
 def test_a_stored_solve_runs_in_a_new_process_without_a_trace(store, monkeypatch):
     first = _fly()
     assert first.status_name == "landed"
-    assert [k.startswith("export-solve-") for k in store] == [True] and store.puts == 1
+    # The release's conversion (Throw.to_state) and the solve.
+    assert _kinds(store) == ["solve", "to_state"] and store.puts == 2
     # What a new process sees: nothing loaded yet, the store on disk.
     _exported._loaded.clear()
     monkeypatch.setattr(simulation, "_solve", _no_trace)
+    monkeypatch.setattr(throw_module, "_to_state", _no_trace)
     again = _fly()
     assert_tree_allclose(again, first, rtol=0.0, atol=0.0)
-    assert store.puts == 1
+    assert store.puts == 2
     monkeypatch.undo()
     _exported.use_store(None)
     assert_tree_allclose(_fly(), first, rtol=1e-12, atol=1e-12)  # the usual path
@@ -57,12 +65,12 @@ def test_a_stored_solve_runs_in_a_new_process_without_a_trace(store, monkeypatch
 
 def test_new_values_reuse_the_program_and_static_settings_get_their_own(store):
     _fly()
-    _fly(fj.Throw(speed=12.0, spin=-40.0, height=1.5))  # new values: the same program
-    assert store.puts == 1
+    _fly(fj.Throw(speed=12.0, spin=-40.0, height=1.5))  # new values: the same programs
+    assert store.puts == 2
     _fly(rtol=1e-6, atol=1e-7)  # new tolerances are values too: the same program
-    assert store.puts == 1
+    assert store.puts == 2
     _fly(max_steps=2000)  # a static setting (ACCURATE has 10,000): a program of its own
-    assert store.puts == 2 and len(store) == 2
+    assert store.puts == 3 and _kinds(store) == ["solve", "solve", "to_state"]
 
 
 # The store's own rules, on a program that is cheap to trace (a solve is not needed).
@@ -110,14 +118,15 @@ def test_traced_inputs_and_a_failing_store_fall_back_to_the_solve(store, monkeyp
     batch = jax.vmap(lambda y0: fj.simulate(y0, ULTRASTAR.coefficients, ULTRASTAR.disc, dt=None))(
         y0s
     )
-    assert list(np.asarray(batch.status)) == [fj.Status.LANDED] * 2 and not store
+    assert list(np.asarray(batch.status)) == [fj.Status.LANDED] * 2
+    assert _kinds(store) == ["to_state"]  # the concrete conversion above; no solve
 
     def broken(key, data):
         raise OSError("disk full")
 
     monkeypatch.setattr(store, "put", broken)
     np.testing.assert_array_equal(_call_double(np.arange(3.0))[0], [0.0, 2.0, 4.0])
-    assert not store
+    assert _kinds(store) == ["to_state"]
 
 
 @pytest.mark.slow  # two design compilations (about 30 s each)
