@@ -53,6 +53,7 @@ import optax
 from jaxtyping import Float
 
 from . import _defaults, _exported
+from ._arrays import as_dtype
 from ._text import SUMMARY_WIDTH, fill, number
 from .aerodynamics import Coefficients
 from .objectives import Objective
@@ -408,23 +409,29 @@ def design_throw(
     run_step, evaluate = _builders(
         jax.tree.structure(objective), objective.grid, free, fixed_names, settings, optimizer
     )
-    fixed_values = jnp.asarray([float(fixed[f]) for f in fixed_names], dtype)
+    # Concrete values placed with as_dtype and NumPy, not jnp: each eager jnp operation on
+    # a new shape is a small program of its own (D34, D39).
+    fixed_values = as_dtype(np.array([float(fixed[f]) for f in fixed_names]), dtype)
     lo = np.array([float(bounds[f][0]) for f in free])
     hi = np.array([float(bounds[f][1]) for f in free])
     model = _Model(coefficients, disc, environment, fixed_values.reshape(len(fixed_names)), lo,
                    hi, objective)  # fmt: skip
-    model = jax.tree.map(lambda x: jnp.asarray(x, dtype), model)
+    model = jax.tree.map(lambda x: as_dtype(x, dtype), model)
 
     rng = np.random.default_rng(seed)
     u = rng.uniform(0.1, 0.9, size=(starts, len(free)))
     z0 = np.log(u / (1 - u)).astype(dtype)
     # Each start's state as arrays of its own (the step is compiled for one start).
-    z = [jnp.asarray(z0[k]) for k in range(starts)]
-    opt_state = [optimizer.init(zk) for zk in z]
+    z = [as_dtype(z0[k], dtype) for k in range(starts)]
+    init = jax.jit(optimizer.init)  # one program for every start
+    opt_state = [init(zk) for zk in z]
+    # The learning rate of every step, on the host: the schedule evaluated in one program.
+    rates = np.zeros(max(steps, 1), dtype)
     if default_optimizer:  # the learning rate in the state, in the dtype of the model
-        lr0 = jnp.asarray(schedule(0), dtype)
+        rates = np.asarray(jax.jit(schedule)(np.arange(len(rates), dtype=dtype)), dtype)
+        lr0 = as_dtype(rates[0], dtype)
         opt_state = [_with_learning_rate(state, lr0) for state in opt_state]
-    best_loss = [jnp.asarray(np.inf, dtype)] * starts
+    best_loss = [as_dtype(np.inf, dtype)] * starts
     best_z = list(z)
     bl = np.full(starts, np.inf)  # the best losses, on the host
     alive = np.ones(starts, bool)  # the starts the next step solves
@@ -439,7 +446,7 @@ def design_throw(
         if random_search:  # its first chunk flies beside the first step
             search = _RandomSearch(evaluate, model, free, fixed, bounds, seed, starts, pool)
         for i in range(steps):
-            lr = jnp.asarray(schedule(i) if default_optimizer else 0.0, dtype)
+            lr = as_dtype(rates[i], dtype)
             live = [int(k) for k in np.flatnonzero(alive)]
 
             def one_step(k, lr=lr):
@@ -505,7 +512,7 @@ def design_throw(
     # The optimum re-simulated by the evaluation program (the same solve as
     # simulate with these settings: no compilation of its own), with its release
     # state and outcomes.
-    evaluated = evaluate(jnp.asarray(np.broadcast_to(z_best, z0.shape)), model)
+    evaluated = evaluate(as_dtype(np.broadcast_to(z_best, z0.shape), dtype), model)
     loss, value, traj, y0, outcome = jax.tree.map(lambda x: np.asarray(np.asarray(x)[0]), evaluated)
     report = objective.report(traj, y0)
     return DesignResult(
@@ -569,7 +576,7 @@ class _RandomSearch:
         """Loss and value of the releases ``u`` (at most a chunk), padded to a chunk."""
         zs = np.log(u / (1 - u)).astype(self._model.lo.dtype)
         zs = np.concatenate([zs, np.repeat(zs[:1], self._chunk - len(zs), axis=0)])
-        lo, va, *_ = self._evaluate(jnp.asarray(zs), self._model)
+        lo, va, *_ = self._evaluate(jax.device_put(zs), self._model)
         return np.asarray(lo)[: len(u)], np.asarray(va)[: len(u)]
 
     def finish(self, n: int) -> dict:

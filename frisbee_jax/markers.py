@@ -152,6 +152,18 @@ def marker_positions(
     Returns:
         Positions in N [m], shape (n_markers, 3) or (n_times, n_markers, 3).
     """
+    return _marker_positions(states, markers)
+
+
+# One compiled program on concrete values (``synthesize``, a user's script): eager, the
+# vmapped rotation compiled some twenty programs, one per operation; under a trace
+# (``fit``'s residuals) it is inlined.  The same for the rotation of the initial
+# estimate.
+_T_NB = jax.jit(T_NB)
+
+
+@jax.jit
+def _marker_positions(states, markers):
     states = jnp.asarray(states)
     markers = jnp.asarray(markers, states.dtype)
 
@@ -321,6 +333,6 @@ def estimate_initial_state(
     value, slope = _slope_at(times[idx], t0, np.column_stack([r, phi, theta, gamma]))
     position, angles = value[:3], value[3:]
     v_N, rates = slope[:3], slope[3:]
-    T = np.asarray(T_NB(jnp.asarray(angles[0]), jnp.asarray(angles[1])), dtype=float)
+    T = np.asarray(_T_NB(angles[0], angles[1]), dtype=float)
     uvw = T.T @ v_N
     return np.concatenate([position, uvw, angles, rates]), t0

@@ -15,10 +15,11 @@ import math
 
 import equinox as eqx
 import jax
-import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from . import _exported
+from ._arrays import as_dtype, as_float
 from ._text import UNITS
 from .aerodynamics import Coefficients
 from .outcomes import OUTCOME_NAMES, outcome_inputs, outcome_status_label, outcomes
@@ -170,11 +171,15 @@ def sensitivity(
     field = resolve_outcome(outcome)
     if hasattr(state0, "to_state"):
         state0 = state0.to_state()
-    y0 = state0.to_array() if isinstance(state0, State) else jnp.asarray(state0)
+    y0 = state0.to_array() if isinstance(state0, State) else as_float(state0)
     # The gradient traces its inputs, so validate the concrete values here first.
     outcome_inputs(y0, coefficients, disc, environment, **settings)
+    # The inputs and derivatives are handled on the host, in NumPy: eager jnp on them
+    # compiled a small program per operation, a tenth of a warm `frisbee sensitivity`.
+    dtype = y0.dtype
+    y0 = np.asarray(y0)
     names = coefficients.parameter_names  # ALL_COEFFICIENT_NAMES, or a table disc's
-    c0 = jnp.stack([getattr(coefficients, n) for n in names]).astype(y0.dtype)
+    c0 = np.array([np.asarray(getattr(coefficients, n)) for n in names], dtype)
 
     def f(y, c, coefficients, disc, environment):
         model = dataclasses.replace(coefficients, **dict(zip(names, c, strict=True)))
@@ -198,22 +203,24 @@ def sensitivity(
         # (_exported.py): a later `frisbee sensitivity` does not trace it again.
         key = (field, names, tuple(sorted(settings.items())))
         jac, (value, status) = _exported.call(
-            "sensitivity.jacobian", jacobian, (jnp.concatenate([y0, c0]), *model),
+            "sensitivity.jacobian", jacobian, (as_dtype(np.concatenate([y0, c0]), dtype), *model),
             key, jax.tree.structure((0, (0, 0))),
         )  # fmt: skip
+        jac = np.asarray(jac)
         g_state, g_coef = jac[:n], jac[n:]
     else:
         (value, status), (g_state, g_coef) = jax.value_and_grad(f, argnums=(0, 1), has_aux=True)(
-            y0, c0, *model
+            as_dtype(y0, dtype), as_dtype(c0, dtype), *model
         )
+        g_state, g_coef = np.asarray(g_state), np.asarray(g_coef)
     value = float(value)
     if int(status) != LANDED:
         # A throw that did not land has no outcome, so no derivative of one: NaN (JSON
         # null), never the finite value at t_end or a zero gradient.
         value, g_state, g_coef = (
             math.nan,
-            jnp.full_like(g_state, jnp.nan),
-            jnp.full_like(g_coef, jnp.nan),
+            np.full_like(g_state, np.nan),
+            np.full_like(g_coef, np.nan),
         )
 
     def undefined(p) -> bool:
@@ -226,7 +233,7 @@ def sensitivity(
         return math.nan if undefined(p) else g * p / value
 
     return Sensitivity(
-        value=jnp.asarray(value),
+        value=as_float(value),
         state=State(*(scale(g, p) for g, p in zip(g_state, y0, strict=True))),
         coefficients=dataclasses.replace(
             coefficients, **{n: scale(g, p) for n, g, p in zip(names, g_coef, c0, strict=True)}

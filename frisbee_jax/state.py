@@ -13,6 +13,7 @@ The state vector ``y`` is ordered as the paper's Table 3::
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, ArrayLike, Float
 
 from ._arrays import as_float
@@ -59,7 +60,9 @@ class State(eqx.Module):
     @classmethod
     def from_array(cls, y: Float[ArrayLike, "12"]) -> "State":
         """Builds a State from a state vector ordered as :data:`STATE_NAMES`."""
-        y = jnp.asarray(y)
+        # Concrete values are split in NumPy (each field placed without a program, D34);
+        # eager indexing of a JAX array compiled a slice and a reshape.
+        y = jnp.asarray(y) if isinstance(y, jax.core.Tracer) else np.asarray(y)
         if y.shape[-1:] != (12,):
             raise ValueError(f"a state vector has 12 components, got shape {y.shape}")
         return cls(*(y[..., i] for i in range(12)))
