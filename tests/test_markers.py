@@ -1,8 +1,10 @@
 """Markers: positions on the disc, synthetic data, and the pose from measured markers
 (the flight and marker files are tested in test_io.py)."""
 
+import logging
 import math
 
+import jax
 import numpy as np
 import pytest
 
@@ -52,6 +54,21 @@ def test_gamma_by_120_degrees_permutes_markers():
     # R3(γ + 120°) m_i = R3(γ) m_{i+1}: marker i moves to where marker i + 1 was.
     np.testing.assert_allclose(q, np.roll(p, -1, axis=0), atol=1e-14)
     assert np.min(np.linalg.norm(q - p, axis=1)) > 0.1  # γ really moves them
+
+
+def test_positions_of_a_record_are_one_program_and_equal_to_each_states(caplog):
+    # On concrete values one compiled program (eager, the vmapped rotation compiled
+    # one program per operation: design/decisions.md D39); the same positions as
+    # state by state, and inside a trace.
+    ys = np.stack([_state(phi=0.1 * k, theta=-0.05 * k, gamma=0.3 * k) for k in range(7)])
+    with caplog.at_level(logging.WARNING), jax.log_compiles():
+        p = np.asarray(marker_positions(ys, DEFAULT_MARKERS))
+    compiled = [r.getMessage() for r in caplog.records if r.getMessage().startswith("Compiling")]
+    assert len(compiled) <= 1, compiled
+    each = [np.asarray(marker_positions(y, DEFAULT_MARKERS)) for y in ys]
+    np.testing.assert_allclose(p, np.stack(each), rtol=0, atol=1e-15)
+    traced = jax.jit(lambda y: marker_positions(y, DEFAULT_MARKERS))(ys)
+    np.testing.assert_allclose(traced, p, rtol=0, atol=1e-15)
 
 
 def test_centroid_is_on_the_disc_axis():
