@@ -11,8 +11,9 @@ declare -A CMD=(
   [engine]="benchmarks/bench_engine.py"
   [startup]="benchmarks/bench_startup.py"
   [gradients]="benchmarks/bench_gradients.py"
+  [commands]="benchmarks/bench_commands.py"
 )
-ORDER=(engine startup gradients)
+ORDER=(engine startup gradients commands)
 [ $# -gt 0 ] && ORDER=("$@")
 for name in "${ORDER[@]}"; do
   echo "=== $name: ${CMD[$name]}"
