@@ -24,6 +24,10 @@ program depends on —
 * the JAX settings read while tracing (x64, dtype promotion, the default
   backend) and ``EQX_ON_ERROR``.
 
+jax.export's check that every custom call keeps its meaning across jaxlib versions is
+lifted for jaxlib's QR kernels that it does not cover (:data:`_SAME_VERSION_CALLS`):
+an entry is only ever read by the versions that wrote it.
+
 Anything else (traced arguments under ``jit``/``vmap``/``grad``, a leaf that is
 not an array, a store that cannot be read, an entry that does not deserialise or
 does not match) falls back to calling the function as usual, so the store can
@@ -49,6 +53,13 @@ _keys: dict[tuple, str] = {}  # what a key was made of -> the key
 _UNEXPORTABLE = object()  # in _loaded: a program jax.export cannot take
 _UNEXPORTABLE_ENTRY = b"frisbee_jax: not exportable\n"  # its entry in the store
 _fingerprint: str | None = None
+# jaxlib's LAPACK kernels that jax.export does not promise to keep compatible from one
+# jaxlib to the next (applying a QR factorisation's reflectors: optimistix's
+# Levenberg-Marquardt through lineax's QR, in `frisbee fit`).  A stored program is
+# only ever read by the JAX and jaxlib that wrote it (the key holds their versions), so
+# it needs no such promise; jax.export refuses the kernel unless told so.
+_SAME_VERSION_CALLS = ("lapack_sormqr_ffi", "lapack_dormqr_ffi", "lapack_cunmqr_ffi",
+                       "lapack_zunmqr_ffi")  # fmt: skip
 # True while this thread runs a stored program that has no custom call (below).
 _no_custom_calls = contextvars.ContextVar("frisbee_jax_no_custom_calls", default=False)
 
@@ -252,7 +263,8 @@ def _export(key: str, fn, treedef, leaves, out_treedef):
             else jax.ShapeDtypeStruct(x.shape, x.dtype)
             for x in leaves
         ]
-        exported = jax.export.export(jax.jit(flat))(*specs)
+        checks = [jax.export.DisabledSafetyCheck.custom_call(t) for t in _SAME_VERSION_CALLS]
+        exported = jax.export.export(jax.jit(flat), disabled_checks=checks)(*specs)
         data = bytes(exported.serialize())
     except Exception:
         # A program jax.export cannot take (a host callback: equinox's checks with

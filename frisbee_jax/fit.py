@@ -71,6 +71,7 @@ import numpy as np
 import optimistix as optx
 from jaxtyping import Bool, Float
 
+from . import _exported
 from .aerodynamics import COEFFICIENT_NAMES, Coefficients
 from .io import json_safe
 from .markers import MarkerData, check_markers, estimate_initial_state, marker_positions
@@ -573,9 +574,19 @@ def _solve(
 ) -> _Solution:
     """The compiled LM solve of ``problem``, reporting each step to ``show``."""
     solve = _solver(problem.free, settings, show, problem.n_residuals if show is not None else 0)
-    start_ss, p, result, steps, r, J = solve(
-        problem.p0, problem.data, float(lm_rtol), float(lm_atol), int(max_steps_lm)
-    )
+    lm = (float(lm_rtol), float(lm_atol), int(max_steps_lm))
+    if show is None:
+        # Through the store of traced programs when the command line set one up
+        # (_exported.py): a later `frisbee fit --quiet` runs the solve without tracing
+        # it (3 s of a warm run).  A solve that reports its steps calls back to the
+        # host from inside its loop, which no stored program can hold: traced each time.
+        out = jax.tree.structure((0, problem.p0, optx.RESULTS.successful, 0, 0, 0))
+        start_ss, p, result, steps, r, J = _exported.call(
+            "fit.solve", lambda p0, data: solve(p0, data, *lm), (problem.p0, problem.data),
+            (problem.free, settings, lm), out,
+        )  # fmt: skip
+    else:
+        start_ss, p, result, steps, r, J = solve(problem.p0, problem.data, *lm)
     r, J = np.asarray(r), np.asarray(J)
     jax.effects_barrier()  # every step reported before the summary
     return _Solution(float(start_ss), p, _status_string(result), int(steps), r, J)

@@ -113,6 +113,28 @@ def test_damaged_or_foreign_entries_are_misses(store):
     assert_tree_allclose(again, first, rtol=0.0, atol=0.0)
 
 
+def _qr_apply(a, c):
+    # Applies the reflectors of a QR factorisation, as lineax's QR solve does in
+    # `frisbee fit`: a LAPACK kernel (ormqr) that jax.export refuses by default.
+    h, taus = jax.numpy.linalg.qr(a, mode="raw")
+    return (jax.lax.linalg.ormqr(h.mT, taus, c, transpose=True),)
+
+
+def test_a_program_with_linear_algebra_is_stored_and_loaded(store):
+    a = np.arange(12.0).reshape(4, 3) + np.eye(4, 3)
+    c = np.arange(8.0).reshape(4, 2)
+
+    def run(fn=_qr_apply):
+        args = (jax.numpy.asarray(a), jax.numpy.asarray(c))
+        return _exported.call("test.qr_apply", fn, args, "static", jax.tree.structure((0,)))
+
+    first = run()
+    assert _kinds(store) == ["qr_apply"] and b"custom_call" in next(iter(store.values()))
+    _exported._loaded.clear()
+    assert_tree_allclose(run(_no_trace), first, rtol=0.0, atol=0.0)  # loaded, not traced
+    assert_tree_allclose(first, _qr_apply(a, c), rtol=1e-12, atol=1e-12)
+
+
 def test_traced_inputs_and_a_failing_store_fall_back_to_the_solve(store, monkeypatch):
     y0s = jax.numpy.stack([THROW.to_state().to_array()] * 2)
     batch = jax.vmap(lambda y0: fj.simulate(y0, ULTRASTAR.coefficients, ULTRASTAR.disc, dt=None))(
