@@ -24,6 +24,16 @@ program depends on —
 * the JAX settings read while tracing (x64, dtype promotion, the default
   backend) and ``EQX_ON_ERROR``.
 
+A program that runs on one device and makes no custom call is also kept as XLA's
+executable itself (``executable-...`` beside ``export-...``), written by the process
+that traced and compiled it: a later process loads and runs it (0.08 s for the solve
+of ``frisbee simulate``) without deserialising the export, lowering its call, hashing
+it for JAX's compilation cache and loading the cached executable (0.16 s;
+design/decisions.md D41).  An executable is written only from a compile of this
+process: one that JAX read from its own cache serialises without its code and fails
+to run (JAX's ``/jax/compilation_cache/cache_hits`` event tells them apart).  An
+executable that does not load or run is marked, and the export runs instead.
+
 jax.export's check that every custom call keeps its meaning across jaxlib versions is
 lifted for jaxlib's QR kernels that it does not cover (:data:`_SAME_VERSION_CALLS`):
 an entry is only ever read by the versions that wrote it.
@@ -42,6 +52,9 @@ import contextvars
 import hashlib
 import importlib.metadata
 import os
+import pickle
+import threading
+import zlib
 from pathlib import Path
 
 _LIBRARIES = ("jax", "jaxlib", "diffrax", "equinox", "lineax", "optimistix", "interpax")
@@ -52,6 +65,10 @@ _loaded: dict[str, object] = {}  # key -> the jitted call of a loaded program
 _keys: dict[tuple, str] = {}  # what a key was made of -> the key
 _UNEXPORTABLE = object()  # in _loaded: a program jax.export cannot take
 _UNEXPORTABLE_ENTRY = b"frisbee_jax: not exportable\n"  # its entry in the store
+_EXECUTABLE = "executable-"  # the prefix of an executable's key, instead of _PREFIX
+_UNLOADABLE_ENTRY = b"frisbee_jax: executable does not run\n"  # a marked executable
+_CACHE_HIT = "/jax/compilation_cache/cache_hits"  # JAX's event (jax.monitoring)
+_hits = threading.local()  # .count: JAX cache hits of this thread's compiles
 _fingerprint: str | None = None
 # jaxlib's LAPACK kernels that jax.export does not promise to keep compatible from one
 # jaxlib to the next (applying a QR factorisation's reflectors: optimistix's
@@ -72,6 +89,22 @@ def use_store(store) -> None:
     _loaded.clear()
     if store is not None:
         _skip_ffi_setup_without_custom_calls()
+        _listen_for_cache_hits()
+
+
+def _listen_for_cache_hits() -> None:
+    """Counts, per thread, the compiles that JAX read from its persistent cache."""
+    import jax
+
+    if getattr(_listen_for_cache_hits, "done", False):
+        return
+
+    def listener(event, **kwargs):
+        if event == _CACHE_HIT:
+            _hits.count = getattr(_hits, "count", 0) + 1
+
+    jax.monitoring.register_event_listener(listener)
+    _listen_for_cache_hits.done = True
 
 
 def _skip_ffi_setup_without_custom_calls() -> None:
@@ -194,6 +227,8 @@ def call(name: str, fn, args: tuple, static, out_treedef):
     key = _key(name, treedef, leaves, static)
     run = _loaded.get(key)
     if run is None:
+        run = _load_executable(key, leaves, out_treedef.num_leaves)
+    if run is None:
         run = _load(key, leaves, out_treedef.num_leaves)
     if run is None:
         run = _export(key, fn, treedef, leaves, out_treedef)
@@ -201,7 +236,76 @@ def call(name: str, fn, args: tuple, static, out_treedef):
         _loaded[key] = _UNEXPORTABLE
         return fn(*args)
     _loaded[key] = run
-    return jax.tree.unflatten(out_treedef, run(*leaves))
+    try:
+        out = run(*leaves)
+    except Exception:
+        if not isinstance(run, _Executable):
+            raise
+        # A stored executable that does not run: marked, and the export runs instead.
+        del _loaded[key]
+        with contextlib.suppress(Exception):
+            _store.put(_executable_key(key), _UNLOADABLE_ENTRY)
+        return call(name, fn, args, static, out_treedef)
+    return jax.tree.unflatten(out_treedef, out)
+
+
+class _Executable:
+    """A stored program's XLA executable, loaded (``jax.stages.Compiled``)."""
+
+    def __init__(self, compiled):
+        self.compiled = compiled
+
+    def __call__(self, *leaves):
+        return self.compiled(*leaves)
+
+
+def _executable_key(key: str) -> str:
+    return _EXECUTABLE + key[len(_PREFIX) :]
+
+
+def _one_device(leaves) -> bool:
+    """Whether this process has one device and ``leaves`` live on it: the programs
+    kept as executables (an executable is bound to its devices)."""
+    import jax
+
+    return len(jax.devices()) == 1 and all(len(x.sharding.device_set) == 1 for x in leaves)
+
+
+def _load_executable(key: str, leaves, n_out: int):
+    """The stored executable of ``key`` if there is a usable one, else None."""
+    if not _one_device(leaves):
+        return None
+    try:
+        data = _store.get(_executable_key(key))
+        if data is None or data == _UNLOADABLE_ENTRY:
+            return None
+        payload, in_tree, out_tree = pickle.loads(zlib.decompress(data))
+        if in_tree.num_leaves != len(leaves) or out_tree.num_leaves != n_out:
+            return None
+        from jax.experimental import serialize_executable
+
+        return _Executable(serialize_executable.deserialize_and_load(payload, in_tree, out_tree))
+    except Exception:  # unreadable, or not an executable of this JAX: the export runs
+        return None
+
+
+def _compiled_and_kept(key: str, run: "_Run", leaves):
+    """``run`` compiled for ``leaves`` in this process and its executable put in the
+    store (unless JAX read it from its own cache), as an :class:`_Executable`."""
+    _hits.count = 0
+    token = _no_custom_calls.set(True)
+    try:
+        compiled = run.jitted.lower(*leaves).compile()
+    finally:
+        _no_custom_calls.reset(token)
+    if _hits.count == 0:
+        from jax.experimental import serialize_executable
+
+        with contextlib.suppress(Exception):
+            # Compressed (1.1 MB -> 0.2 MB for the solve of `frisbee simulate`).
+            data = zlib.compress(pickle.dumps(serialize_executable.serialize(compiled)), 1)
+            _store.put(_executable_key(key), data)
+    return _Executable(compiled)
 
 
 def _committed(leaves: list) -> list:
@@ -276,4 +380,10 @@ def _export(key: str, fn, treedef, leaves, out_treedef):
         pass  # not kept: the program still runs
     if exported is None:
         return _UNEXPORTABLE
-    return _callable(exported, data, leaves, out_treedef.num_leaves)
+    run = _callable(exported, data, leaves, out_treedef.num_leaves)
+    if run is None or run.custom_calls or not _one_device(leaves):
+        return run
+    try:
+        return _compiled_and_kept(key, run, leaves)
+    except Exception:
+        return run

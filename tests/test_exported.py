@@ -3,6 +3,7 @@ being traced again and gives the same trajectory; anything that does not match i
 miss, never a wrong answer."""
 
 import importlib
+import time
 
 import jax
 import numpy as np
@@ -16,21 +17,40 @@ from tests.helpers import THROW, ULTRASTAR, assert_tree_allclose
 
 
 class Store(dict):
-    """An in-memory store that counts its writes."""
+    """An in-memory store that counts its writes of exported programs (``puts``).
+
+    A program is also kept as its executable when this process compiled it (not when
+    JAX read it from the suite's persistent cache), so those writes are not counted."""
 
     puts = 0
 
     def put(self, key, data):
-        self.puts += 1
+        self.puts += key.startswith("export-")
         self[key] = data
 
 
 @pytest.fixture
-def store():
+def store(monkeypatch):
+    """A store of exported programs only (the executables have tests of their own)."""
+    monkeypatch.setattr(_exported, "_one_device", lambda leaves: False)
     s = Store()
     _exported.use_store(s)
     yield s
     _exported.use_store(None)
+
+
+@pytest.fixture
+def store_x():
+    """A store as the command line has it: exported programs and their executables."""
+    s = Store()
+    _exported.use_store(s)
+    yield s
+    _exported.use_store(None)
+
+
+def _executables(store):
+    """The keys of the executables in ``store``."""
+    return sorted(key for key in store if key.startswith("executable-"))
 
 
 def _fly(throw=THROW, **overrides):
@@ -42,8 +62,8 @@ def _no_trace(*args, **kwargs):
 
 
 def _kinds(store):
-    """The programs in ``store`` by name (its keys are ``export-NAME-DIGEST``)."""
-    return sorted(key.split("-")[1] for key in store)
+    """The exported programs in ``store`` by name (keys ``export-NAME-DIGEST``)."""
+    return sorted(key.split("-")[1] for key in store if key.startswith("export-"))
 
 
 def test_a_stored_solve_runs_in_a_new_process_without_a_trace(store, monkeypatch):
@@ -212,6 +232,63 @@ def test_a_stored_sweep_flies_its_chunks_without_a_trace(store, monkeypatch):
     assert_tree_allclose(again.outcomes, first.outcomes, rtol=0.0, atol=0.0)
     np.testing.assert_array_equal(again.n_steps, first.n_steps)
     assert again.lane_efficiency == first.lane_efficiency and store.puts == 1
+
+
+def _unique_double():
+    """A program that no earlier run compiled (its constant is new in every run), so
+    that this process compiles it and keeps its executable: the suite's persistent
+    compilation cache cannot hold it."""
+    c = float(time.time_ns() % 1_000_003) + 0.5
+
+    def fn(x, y):
+        return c * x, y + 1
+
+    return fn, ("unique", c)
+
+
+def test_a_compiled_program_is_kept_as_its_executable_and_runs_from_it(store_x, monkeypatch):
+    fn, static = _unique_double()
+    first = _call_double(np.arange(3.0), static, fn)
+    assert _kinds(store_x) == ["double"] and len(_executables(store_x)) == 1
+    _exported._loaded.clear()  # a new process
+    monkeypatch.setattr(_exported, "_load", _no_trace)  # the export is not even read
+    again = _call_double(np.arange(3.0), static, _no_trace)
+    assert_tree_allclose(again, first, rtol=0.0, atol=0.0)
+    np.testing.assert_array_equal(first[0], static[1] * np.arange(3.0))
+
+
+def test_an_executable_that_does_not_load_or_run_gives_way_to_the_export(store_x):
+    fn, static = _unique_double()
+    first = _call_double(np.arange(3.0), static, fn)
+    (mine,) = _executables(store_x)
+    fn4, static4 = _unique_double()
+    _call_double(np.arange(4.0), static4, fn4)
+    (other,) = [k for k in _executables(store_x) if k != mine]
+    # Another program's executable (it takes 4 numbers): it loads, fails to run, and is
+    # marked; the export runs instead, and later processes skip the executable.
+    store_x[mine] = store_x[other]
+    _exported._loaded.clear()
+    assert_tree_allclose(_call_double(np.arange(3.0), static, _no_trace), first, rtol=0, atol=0)
+    assert store_x[mine] == _exported._UNLOADABLE_ENTRY
+    # A damaged one does not load: the export runs.
+    store_x[mine] = store_x[other][:100]
+    _exported._loaded.clear()
+    assert_tree_allclose(_call_double(np.arange(3.0), static, _no_trace), first, rtol=0, atol=0)
+
+
+def test_no_executable_is_kept_from_a_compile_jax_read_from_its_cache(store_x):
+    # JAX's persistent cache (the suite's, which keeps every program) holds the
+    # program once this process compiled it; the same program exported again in a
+    # new store is then compiled from that cache, and an executable read from JAX's
+    # cache serialises without its code: none is kept.
+    fn, static = _unique_double()
+    first = _call_double(np.arange(3.0), static, fn)
+    assert len(_executables(store_x)) == 1
+    store_x.clear()
+    _exported._loaded.clear()
+    jax.clear_caches()  # a new process, with JAX's persistent cache
+    assert_tree_allclose(_call_double(np.arange(3.0), static, fn), first, rtol=0, atol=0)
+    assert _kinds(store_x) == ["double"] and _executables(store_x) == []
 
 
 def test_a_program_that_cannot_be_exported_is_traced_once_a_process(store, monkeypatch):
