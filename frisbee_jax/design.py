@@ -423,12 +423,24 @@ def design_throw(
     z0 = np.log(u / (1 - u)).astype(dtype)
     # Each start's state as arrays of its own (the step is compiled for one start).
     z = [as_dtype(z0[k], dtype) for k in range(starts)]
-    init = jax.jit(optimizer.init)  # one program for every start
-    opt_state = [init(zk) for zk in z]
-    # The learning rate of every step, on the host: the schedule evaluated in one program.
+    # The optimiser's initial state (one program for every start) and the learning rate
+    # of every step (the schedule in one program, read on the host).  The default
+    # optimiser's go through the store of traced programs, so that a warm `frisbee
+    # design` runs stored programs only and never starts JAX's lowering (D39, D41).
+    init = jax.jit(optimizer.init)
+    if default_optimizer:
+        tree = jax.tree.structure(jax.eval_shape(optimizer.init, z[0]))
+        opt_state = [_exported.call("design.init", init, (zk,), "default", tree) for zk in z]
+    else:
+        opt_state = [init(zk) for zk in z]
     rates = np.zeros(max(steps, 1), dtype)
     if default_optimizer:  # the learning rate in the state, in the dtype of the model
-        rates = np.asarray(jax.jit(schedule)(np.arange(len(rates), dtype=dtype)), dtype)
+        counts = as_dtype(np.arange(len(rates)), dtype)
+        rates = _exported.call(
+            "design.rates", jax.jit(schedule), (counts,), float(learning_rate),
+            jax.tree.structure(0),
+        )  # fmt: skip
+        rates = np.asarray(rates, dtype)
         lr0 = as_dtype(rates[0], dtype)
         opt_state = [_with_learning_rate(state, lr0) for state in opt_state]
     best_loss = [as_dtype(np.inf, dtype)] * starts

@@ -183,14 +183,15 @@ def test_a_stored_design_step_gives_the_same_design_without_a_trace(store, monke
         )  # fmt: skip
 
     first = run()
-    assert sorted(k.rsplit("-", 1)[0] for k in store) == ["export-evaluate", "export-step"]
+    # The step and the evaluation, and the optimiser's initial state and learning rates.
+    assert _kinds(store) == ["evaluate", "init", "rates", "step"]
     _exported._loaded.clear()
     design._builders.cache_clear()  # a new process: nothing traced yet
     monkeypatch.setattr(design, "simulate", _no_trace)  # called only while tracing
     again = run()
     assert (again.value, again.steps, again.stopped) == (first.value, first.steps, first.stopped)
     np.testing.assert_array_equal(again.history, first.history)
-    assert again.throw == first.throw and store.puts == 2
+    assert again.throw == first.throw and store.puts == 4
 
 
 # Slow: a sensitivity (reverse-mode) traced and stored, 10.8 s of a run from an empty
