@@ -69,6 +69,7 @@ _EXECUTABLE = "executable-"  # the prefix of an executable's key, instead of _PR
 _UNLOADABLE_ENTRY = b"frisbee_jax: executable does not run\n"  # a marked executable
 _CACHE_HIT = "/jax/compilation_cache/cache_hits"  # JAX's event (jax.monitoring)
 _hits = threading.local()  # .count: JAX cache hits of this thread's compiles
+_unloadable: set[str] = set()  # keys whose stored executable failed to run here
 _fingerprint: str | None = None
 # jaxlib's LAPACK kernels that jax.export does not promise to keep compatible from one
 # jaxlib to the next (applying a QR factorisation's reflectors: optimistix's
@@ -87,6 +88,7 @@ def use_store(store) -> None:
     global _store
     _store = store
     _loaded.clear()
+    _unloadable.clear()
     if store is not None:
         _skip_ffi_setup_without_custom_calls()
         _listen_for_cache_hits()
@@ -243,6 +245,7 @@ def call(name: str, fn, args: tuple, static, out_treedef):
             raise
         # A stored executable that does not run: marked, and the export runs instead.
         del _loaded[key]
+        _unloadable.add(key)  # in this process, even if the mark cannot be written
         with contextlib.suppress(Exception):
             _store.put(_executable_key(key), _UNLOADABLE_ENTRY)
         return call(name, fn, args, static, out_treedef)
@@ -273,7 +276,7 @@ def _one_device(leaves) -> bool:
 
 def _load_executable(key: str, leaves, n_out: int):
     """The stored executable of ``key`` if there is a usable one, else None."""
-    if not _one_device(leaves):
+    if key in _unloadable or not _one_device(leaves):
         return None
     try:
         data = _store.get(_executable_key(key))

@@ -277,6 +277,26 @@ def test_an_executable_that_does_not_load_or_run_gives_way_to_the_export(store_x
     assert_tree_allclose(_call_double(np.arange(3.0), static, _no_trace), first, rtol=0, atol=0)
 
 
+def test_an_executable_that_fails_to_run_is_left_even_if_the_mark_cannot_be_written(
+    store_x, monkeypatch
+):
+    fn, static = _unique_double()
+    first = _call_double(np.arange(3.0), static, fn)
+    (mine,) = _executables(store_x)
+    fn4, static4 = _unique_double()
+    _call_double(np.arange(4.0), static4, fn4)
+    (other,) = [k for k in _executables(store_x) if k != mine]
+    store_x[mine] = store_x[other]
+    _exported._loaded.clear()
+
+    def broken(key, data):
+        raise OSError("read-only cache")
+
+    monkeypatch.setattr(store_x, "put", broken)
+    assert_tree_allclose(_call_double(np.arange(3.0), static, _no_trace), first, rtol=0, atol=0)
+    assert store_x[mine] == store_x[other]  # not marked, and not tried again
+
+
 def test_no_executable_is_kept_from_a_compile_jax_read_from_its_cache(store_x):
     # JAX's persistent cache (the suite's, which keeps every program) holds the
     # program once this process compiled it; the same program exported again in a
