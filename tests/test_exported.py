@@ -3,6 +3,7 @@ being traced again and gives the same trajectory; anything that does not match i
 miss, never a wrong answer."""
 
 import importlib
+import itertools
 import time
 
 import jax
@@ -235,11 +236,14 @@ def test_a_stored_sweep_flies_its_chunks_without_a_trace(store, monkeypatch):
     assert again.lane_efficiency == first.lane_efficiency and store.puts == 1
 
 
+_SERIAL = itertools.count()
+
+
 def _unique_double():
     """A program that no earlier run compiled (its constant is new in every run), so
     that this process compiles it and keeps its executable: the suite's persistent
     compilation cache cannot hold it."""
-    c = float(time.time_ns() % 1_000_003) + 0.5
+    c = float(time.time_ns() % 1_000_003) + next(_SERIAL) / 1024 + 0.5  # distinct here too
 
     def fn(x, y):
         return c * x, y + 1
@@ -258,17 +262,24 @@ def test_a_compiled_program_is_kept_as_its_executable_and_runs_from_it(store_x, 
     np.testing.assert_array_equal(first[0], static[1] * np.arange(3.0))
 
 
-def test_an_executable_that_does_not_load_or_run_gives_way_to_the_export(store_x):
+def _with_a_wrong_executable(store):
+    """A program stored with another program's executable (one that takes 4 numbers, so
+    it loads and fails to run): ``(static, first result, its key, the other's key)``."""
     fn, static = _unique_double()
     first = _call_double(np.arange(3.0), static, fn)
-    (mine,) = _executables(store_x)
+    (mine,) = _executables(store)
     fn4, static4 = _unique_double()
     _call_double(np.arange(4.0), static4, fn4)
-    (other,) = [k for k in _executables(store_x) if k != mine]
-    # Another program's executable (it takes 4 numbers): it loads, fails to run, and is
-    # marked; the export runs instead, and later processes skip the executable.
-    store_x[mine] = store_x[other]
-    _exported._loaded.clear()
+    (other,) = [k for k in _executables(store) if k != mine]
+    store[mine] = store[other]
+    _exported._loaded.clear()  # a new process
+    return static, first, mine, other
+
+
+def test_an_executable_that_does_not_load_or_run_gives_way_to_the_export(store_x):
+    # The wrong executable loads, fails to run, and is marked; the export runs instead,
+    # and later processes skip the executable.
+    static, first, mine, other = _with_a_wrong_executable(store_x)
     assert_tree_allclose(_call_double(np.arange(3.0), static, _no_trace), first, rtol=0, atol=0)
     assert store_x[mine] == _exported._UNLOADABLE_ENTRY
     # A damaged one does not load: the export runs.
@@ -280,14 +291,7 @@ def test_an_executable_that_does_not_load_or_run_gives_way_to_the_export(store_x
 def test_an_executable_that_fails_to_run_is_left_even_if_the_mark_cannot_be_written(
     store_x, monkeypatch
 ):
-    fn, static = _unique_double()
-    first = _call_double(np.arange(3.0), static, fn)
-    (mine,) = _executables(store_x)
-    fn4, static4 = _unique_double()
-    _call_double(np.arange(4.0), static4, fn4)
-    (other,) = [k for k in _executables(store_x) if k != mine]
-    store_x[mine] = store_x[other]
-    _exported._loaded.clear()
+    static, first, mine, other = _with_a_wrong_executable(store_x)
 
     def broken(key, data):
         raise OSError("read-only cache")
